@@ -2,16 +2,20 @@
 
     python benchmarks/bench_mcap.py
 
-Three measurements in one run:
+Four measurements in one run:
 
 1. ``simulate`` alone (no sink), the baseline for "writing costs less than the simulation";
 2. ``simulate`` streaming to chuteviz's MCAP writer. The writer times its own encoding and
    its compression plus I/O; the extra wall time over (1) is reported too;
-3. the straightforward way: one ``mcap_protobuf`` ``write_message`` per message, with
+3. the floor: LZ4 and the chunk CRC-32 alone, per 1 s chunk, on the exact records (2)
+   writes. No writer that emits those records in LZ4-compressed, CRC-checked chunks can
+   cost less, however it encodes them;
+4. the straightforward way: one ``mcap_protobuf`` ``write_message`` per message, with
    protobuf objects filled field by field, zstd-compressed chunks (that writer's default).
 
-Prints messages per second for (2) and (3) and their ratio (target >= 3x), and the write
-time as a fraction of the simulation's wall time (target < 1) and of the simulated time.
+Prints messages per second for (2) and (4) and their ratio (target >= 3x), the write time
+as a fraction of the simulation's wall time (target < 1) and of the simulated time, and
+the floor (3) as a fraction of the simulation and of the write time.
 """
 
 from __future__ import annotations
@@ -19,13 +23,17 @@ from __future__ import annotations
 import statistics
 import tempfile
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
 
 import chuteviz
 from chuteviz import telemetry
+from chuteviz.telemetry import _wire
 from chuteviz.telemetry import channels as chm
+from chuteviz.telemetry.writer import _compressor, _Layout
+from chuteviz.trajectory import COLUMNS
 
 
 def straightforward(traj, path: Path) -> tuple[float, int]:
@@ -71,6 +79,41 @@ def straightforward(traj, path: Path) -> tuple[float, int]:
     return time.perf_counter() - t0, count
 
 
+def floor(traj, compression: str) -> tuple[float, float, int]:
+    """The compressor and the chunk CRC alone, on the exact records chuteviz writes.
+
+    Encodes the run into the writer's 1 s chunks once (untimed), then times only
+    ``compress(records)`` and ``zlib.crc32(records)`` per chunk: a lower bound on any
+    writer that emits these records in compressed, CRC-checked chunks, whatever its
+    encoder. Returns (compress seconds, crc seconds, uncompressed bytes)."""
+    L = _Layout()
+    data = np.vstack([np.asarray(traj[c]) for c in COLUMNS])
+    t = data[0]
+    edges = np.unique(np.concatenate([[0], np.searchsorted(t, np.arange(0.0, t[-1] + 1.0)),
+                                      [len(t)]]))
+    seq = np.zeros(L.n_custom + 1, dtype=np.int64)
+    chunks = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        out = np.empty((b - a) * L.per_sample, dtype=np.uint8)
+        index = np.empty((L.n_custom + 1, b - a, 2), dtype=np.uint64)
+        nb = _wire.encode_block(np.ascontiguousarray(data[:, a:b]), 0, seq, L.ch_ids, L.ch_nf,
+                                L.f_rows, L.f_scale, L.tf_id, L.tf_rows, L.rot_rows, L.names,
+                                L.name_lens, out, index)
+        chunks.append(out[:nb].tobytes())
+    compress = _compressor(compression)
+    best_c = best_crc = float("inf")
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for c in chunks:
+            compress(c)
+        t1 = time.perf_counter()
+        for c in chunks:
+            zlib.crc32(c)
+        t2 = time.perf_counter()
+        best_c, best_crc = min(best_c, t1 - t0), min(best_crc, t2 - t1)
+    return best_c, best_crc, sum(len(c) for c in chunks)
+
+
 def main() -> None:
     case = chuteviz.load_case("pitch-10")
     chuteviz.simulate(case)  # compile / load caches
@@ -96,6 +139,7 @@ def main() -> None:
     total, write = statistics.median(totals), statistics.median(writes)
     size = path.stat().st_size
 
+    lz4_s, crc_s, raw_bytes = floor(traj, "lz4")
     base_time, base_count = straightforward(traj, tmp / "straightforward.mcap")
     base_size = (tmp / "straightforward.mcap").stat().st_size
     assert base_count == n_msgs
@@ -109,6 +153,10 @@ def main() -> None:
           f"({(total - sim) * 1e3:.1f} ms more than the simulation alone)")
     print(f"  of which writing (encode + compress + I/O) {write * 1e3:8.1f} ms   "
           f"{ours / 1e6:.2f} M msg/s   {size / 1e6:.1f} MB (lz4)")
+    print(f"  floor: LZ4 alone {lz4_s * 1e3:.1f} ms + CRC-32 alone {crc_s * 1e3:.1f} ms on the "
+          f"same {raw_bytes / 1e6:.1f} MB of records = {(lz4_s + crc_s) * 1e3:.1f} ms "
+          f"({(lz4_s + crc_s) / sim:.2f}x the simulation; "
+          f"LZ4 alone {lz4_s / sim:.2f}x); the writer is {write / (lz4_s + crc_s):.2f}x this floor")
     print(f"straightforward mcap_protobuf writer   {base_time * 1e3:8.1f} ms   "
           f"{base / 1e6:.3f} M msg/s   {base_size / 1e6:.1f} MB (zstd)")
     print(f"throughput: {ours / base:.1f}x the straightforward writer (target >= 3x)")

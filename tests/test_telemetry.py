@@ -94,6 +94,52 @@ def test_channels_topics_fields_and_metadata(run):
     assert meta["run"]["termination"] == "impact"
 
 
+def test_summary_indexes_point_at_their_records(run):
+    """The summary's chunk indexes and the message indexes they point to, followed with the
+    mcap library's own record parser: each chunk index lands on a Chunk with its times and
+    sizes, each message index on a MessageIndex of its channel, and each of its entries on a
+    Message of that channel and log time inside the decompressed chunk."""
+    import lz4.frame
+    from mcap.records import Chunk, Message, MessageIndex
+    from mcap.reader import make_reader
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    path, _ = run
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+        indexes = summary.chunk_indexes
+        assert len(indexes) == summary.statistics.chunk_count
+        checked = 0
+        for ci in indexes[::97] + indexes[-2:]:
+            f.seek(ci.chunk_start_offset)
+            chunk = next(StreamReader(f, skip_magic=True, emit_chunks=True).records)
+            assert isinstance(chunk, Chunk)
+            assert (chunk.message_start_time, chunk.message_end_time) == (
+                ci.message_start_time, ci.message_end_time)
+            assert ci.compressed_size == len(chunk.data)
+            assert ci.uncompressed_size == chunk.uncompressed_size
+            assert ci.compression == chunk.compression
+            assert ci.chunk_length == 9 + 40 + len(chunk.compression) + len(chunk.data)
+            records = breakup_chunk(chunk, validate_crc=True)
+            by_offset, pos = {}, 0
+            raw = lz4.frame.decompress(chunk.data)
+            for rec in records:  # record boundaries from the lengths in the decompressed data
+                by_offset[pos] = rec
+                pos += 9 + struct.unpack_from("<Q", raw, pos + 1)[0]
+            assert set(ci.message_index_offsets) == set(summary.channels)
+            for channel_id, offset in ci.message_index_offsets.items():
+                f.seek(offset)
+                mi = next(StreamReader(f, skip_magic=True).records)
+                assert isinstance(mi, MessageIndex) and mi.channel_id == channel_id
+                assert mi.records
+                for log_time, msg_offset in mi.records:
+                    msg = by_offset[msg_offset]
+                    assert isinstance(msg, Message)
+                    assert (msg.channel_id, msg.log_time) == (channel_id, log_time)
+                    checked += 1
+    assert checked > 1000
+
+
 def test_official_decoders_read_every_message(tmp_path):
     """mcap_protobuf's DecoderFactory (schemas from the file) and the official
     foxglove-schemas-protobuf FrameTransforms class both decode the messages; values equal

@@ -24,11 +24,10 @@ def _put_u64(out, p, v):
 
 
 @njit(cache=True, inline="always")
-def _put_double(out, p, v, dbl, dbytes):
+def _put_double(out, p, v, dbl, dbits):
+    # shifts of one uint64, not a byte-by-byte copy: LLVM merges them into one 8-byte store
     dbl[0] = v
-    for k in range(8):
-        out[p + k] = dbytes[k]
-    return p + 8
+    return _put_u64(out, p, dbits[0])
 
 
 @njit(cache=True, inline="always")
@@ -102,7 +101,7 @@ def encode_block(block, epoch_ns, seq, ch_ids, ch_nf, f_rows, f_scale, tf_id, tf
     nch = ch_ids.shape[0]
     nframes = tf_rows.shape[0]
     dbl = np.empty(1, np.float64)
-    dbytes = dbl.view(np.uint8)
+    dbits = dbl.view(np.uint64)
     p = 0
     for i in range(n):
         t = block[0, i]
@@ -115,11 +114,11 @@ def encode_block(block, epoch_ns, seq, ch_ids, ch_nf, f_rows, f_scale, tf_id, tf
             p = _record_header(out, p, ch_ids[c], seq[c], lt, 9 * (nf + 1))
             seq[c] += 1
             out[p] = 0x09  # field 1, 64-bit
-            p = _put_double(out, p + 1, t, dbl, dbytes)
+            p = _put_double(out, p + 1, t, dbl, dbits)
             for k in range(nf):
                 out[p] = ((k + 2) << 3) | 1
                 p = _put_double(out, p + 1, block[f_rows[fo + k], i] * f_scale[fo + k], dbl,
-                                dbytes)
+                                dbits)
             fo += nf
         # /tf: foxglove.FrameTransforms { repeated FrameTransform transforms = 1; }
         sec = lt // np.uint64(1000000000)
@@ -160,13 +159,13 @@ def encode_block(block, epoch_ns, seq, ch_ids, ch_nf, f_rows, f_scale, tf_id, tf
             p += 2
             for k in range(3):
                 out[p] = ((k + 1) << 3) | 1
-                p = _put_double(out, p + 1, block[tf_rows[f, k], i], dbl, dbytes)
+                p = _put_double(out, p + 1, block[tf_rows[f, k], i], dbl, dbits)
             out[p] = 0x2A  # rotation: Quaternion {x=1, y=2, z=3, w=4}
             out[p + 1] = 36
             p += 2
             for k in range(4):
                 out[p] = ((k + 1) << 3) | 1
-                p = _put_double(out, p + 1, block[rot_rows[k], i], dbl, dbytes)
+                p = _put_double(out, p + 1, block[rot_rows[k], i], dbl, dbits)
     return p
 
 

@@ -236,11 +236,8 @@ class McapWriter:
         offset = self._pos
         self._write(head + compressed + self._idx[:nidx].tobytes())
         self._file.flush()
-        first = offset + len(head) + len(compressed)
-        self._chunk_indexes.append(
-            (start, end, offset, len(head) + len(compressed),
-             {int(cid): first + k * each for k, cid in enumerate(ids)}, nidx, len(compressed),
-             len(records)))
+        self._chunk_indexes.append((start, end, offset, len(head) + len(compressed), each, nidx,
+                                    len(compressed), len(records)))
 
     def close(self, trajectory: Trajectory | None, error: str | None) -> None:
         if self._file is None:
@@ -258,6 +255,29 @@ class McapWriter:
         self._write_summary()
         self._file.close()
         self._file = None
+
+    def _chunk_index_records(self) -> bytes:
+        """All ChunkIndex records (opcode 0x08) at once: with a fixed channel set and
+        compression they have one fixed layout, so they are one packed numpy array."""
+        ids = self._layout.all_ids
+        kind = self.compression.encode()
+        fields = [("op", "u1"), ("len", "<u8"), ("start", "<u8"), ("end", "<u8"),
+                  ("offset", "<u8"), ("length", "<u8"), ("map_len", "<u4")]
+        for k in range(len(ids)):
+            fields += [(f"id{k}", "<u2"), (f"index{k}", "<u8")]
+        fields += [("index_len", "<u8"), ("kind_len", "<u4"), ("kind", f"S{len(kind)}"),
+                   ("csize", "<u8"), ("usize", "<u8")]
+        rec = np.zeros(len(self._chunk_indexes), dtype=np.dtype(fields))
+        start, end, offset, length, each, nidx, csize, usize = (
+            np.array(self._chunk_indexes, dtype=np.uint64).T)
+        rec["op"], rec["len"] = 0x08, rec.dtype.itemsize - 9
+        rec["start"], rec["end"], rec["offset"], rec["length"] = start, end, offset, length
+        rec["map_len"] = 10 * len(ids)
+        for k, cid in enumerate(ids):  # message index k follows the chunk, each bytes apart
+            rec[f"id{k}"], rec[f"index{k}"] = cid, offset + length + k * each
+        rec["index_len"], rec["kind_len"], rec["kind"] = nidx, len(kind), kind
+        rec["csize"], rec["usize"] = csize, usize
+        return rec.tobytes()
 
     def _write_summary(self) -> None:
         summary_start = self._pos
@@ -280,12 +300,8 @@ class McapWriter:
                  + struct.pack("<I", 10 * len(counts))
                  + b"".join(struct.pack("<HQ", cid, n) for cid, n in counts.items()))
         group(0x0B, [_record(0x0B, stats)])
-        group(0x08, [_record(0x08, struct.pack("<QQQQ", s, e, off, ln)
-                             + struct.pack("<I", 10 * len(offs))
-                             + b"".join(struct.pack("<HQ", k, v) for k, v in offs.items())
-                             + struct.pack("<Q", mil) + _string(self.compression)
-                             + struct.pack("<QQ", csize, usize))
-                     for s, e, off, ln, offs, mil, csize, usize in self._chunk_indexes])
+        if self._chunk_indexes:
+            group(0x08, [self._chunk_index_records()])
         group(0x0A, [_record(0x0A, struct.pack("<QQQQQ", off, ln, lt, ct, size) + _string(name)
                              + _string(media))
                      for off, ln, lt, ct, size, name, media in self._attachment_indexes])
