@@ -245,6 +245,15 @@ def cmd_export(args) -> int:
     return 0
 
 
+def _case_options(p: argparse.ArgumentParser) -> None:
+    """--set and --equations, for the subcommands that run one case."""
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any case key, e.g. --set payload.mass_kg=800 (repeatable)")
+    p.add_argument("--equations", choices=EQUATION_FORMS, default=None,
+                   help="gravity-moment form: consistent (default) or as-published (the "
+                        "seed's printed Q equation)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="chuteviz",
@@ -258,11 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("simulate", help="simulate a case from release to ground impact")
     p.add_argument("case", help="a preset name (see 'chuteviz cases') or a case TOML file")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override any case key, e.g. --set payload.mass_kg=800 (repeatable)")
-    p.add_argument("--equations", choices=EQUATION_FORMS, default=None,
-                   help="gravity-moment form: consistent (default) or as-published (the "
-                        "seed's printed Q equation)")
+    _case_options(p)
     p.add_argument("-o", "--output", metavar="FILE.mcap",
                    help="stream the run's telemetry to this MCAP file while integrating")
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
@@ -307,8 +312,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--strouhal", type=float, help="Strouhal number (default: the case's)")
     p.add_argument("--band", type=float, action="append", metavar="PCT",
                    help="|margin| threshold in percent (repeatable; default 20 and 30)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--equations", choices=EQUATION_FORMS, default=None)
+    _case_options(p)
     p.add_argument("--force", action="store_true", help="overwrite an existing report")
     p.set_defaults(func=cmd_resonance)
 
@@ -343,8 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--altitudes-km", metavar="START:STOP:N",
                    help="altitude grid (default 0:80:161)")
     p.add_argument("--workers", type=int, metavar="N", help="processes for --map (default 1)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--equations", choices=EQUATION_FORMS, default=None)
+    _case_options(p)
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_stability)
 

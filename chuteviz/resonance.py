@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .mass import cg_split, total_inertia
 from .metrics import runs
 
 
@@ -59,11 +60,9 @@ def pendulum_ratio(density_kg_m3, speed_m_s, payload_mass_kg, payload_inertia_kg
     gravity_m_s2 : float
     """
     m_a = apparent_mass_per_density_m3 * density_kg_m3
-    m_tot = payload_mass_kg + canopy_mass_kg + m_a
-    d_p2cg = trailing_distance_m * (canopy_mass_kg + m_a) / m_tot
-    d_c2cg = trailing_distance_m - d_p2cg
-    i_sys = ((canopy_mass_kg + m_a) * d_c2cg**2 + canopy_inertia_kg_m2
-             + payload_mass_kg * d_p2cg**2 + payload_inertia_kg_m2)
+    d_p2cg, d_c2cg, _ = cg_split(payload_mass_kg, canopy_mass_kg, m_a, trailing_distance_m)
+    i_sys = total_inertia(payload_mass_kg, payload_inertia_kg_m2, canopy_mass_kg,
+                          canopy_inertia_kg_m2, m_a, d_p2cg, d_c2cg)
     q = 0.5 * density_kg_m3 * speed_m_s * speed_m_s
     restoring = (d_p2cg * (payload_mass_kg * gravity_m_s2 - q * payload_drag_area_m2)
                  + d_c2cg * (q * canopy_drag_area_m2 - canopy_mass_kg * gravity_m_s2))
@@ -98,11 +97,9 @@ def critical_speed(density_kg_m3, strouhal, payload_mass_kg, payload_inertia_kg_
     V^2 = A / (4 pi^2 I St^2 / d_p^2 - B rho / 2), in closed form.
     """
     m_a = apparent_mass_per_density_m3 * density_kg_m3
-    m_tot = payload_mass_kg + canopy_mass_kg + m_a
-    d_p2cg = trailing_distance_m * (canopy_mass_kg + m_a) / m_tot
-    d_c2cg = trailing_distance_m - d_p2cg
-    i_sys = ((canopy_mass_kg + m_a) * d_c2cg**2 + canopy_inertia_kg_m2
-             + payload_mass_kg * d_p2cg**2 + payload_inertia_kg_m2)
+    d_p2cg, d_c2cg, _ = cg_split(payload_mass_kg, canopy_mass_kg, m_a, trailing_distance_m)
+    i_sys = total_inertia(payload_mass_kg, payload_inertia_kg_m2, canopy_mass_kg,
+                          canopy_inertia_kg_m2, m_a, d_p2cg, d_c2cg)
     a = gravity_m_s2 * (d_p2cg * payload_mass_kg - d_c2cg * canopy_mass_kg)
     b = d_c2cg * canopy_drag_area_m2 - d_p2cg * payload_drag_area_m2
     den = 4.0 * np.pi**2 * i_sys * strouhal**2 / projected_diameter_m**2 - 0.5 * b * density_kg_m3
