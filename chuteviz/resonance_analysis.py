@@ -92,10 +92,12 @@ class Report:
     closest_altitude_m: float
     maps: list[Map] = field(default_factory=list)
     source: str = ""
+    partial: str = ""  # why the trajectory stops short of the ground, if it does
 
     def verdict(self) -> list[str]:
-        """One line per threshold: the altitude bands at risk, or 'no intersection'."""
-        lines = []
+        """One line per threshold: the altitude bands at risk, or 'no intersection'; first a
+        warning if the trajectory does not reach the ground (a truncated log, say)."""
+        lines = [f"PARTIAL: {self.partial}"] if self.partial else []
         for thr in self.thresholds_pct:
             b = self.bands[thr]
             if b:
@@ -192,7 +194,21 @@ def analyse(traj: Trajectory, *, strouhal: float | None = None,
     return Report(case, ins, thr, tt, st_tab,
                   {t: resonance.bands(tt["altitude_m"], m, t) for t in thr},
                   float(m[i]) if np.any(finite) else float("nan"), float(tt["altitude_m"][i]),
-                  maps(case, ins, traj, grid), source)
+                  maps(case, ins, traj, grid), source, _partial(traj))
+
+
+_ENDINGS = {"truncated": "the log is truncated (the run did not finish writing)",
+            "max_time": "the run reached solver.max_time_s",
+            "error": "the run stopped with an error"}
+
+
+def _partial(traj: Trajectory) -> str:
+    """'' for a run that reached the ground, else what the analysis covers and why."""
+    if traj.termination == "impact":
+        return ""
+    why = _ENDINGS.get(traj.termination, f"the run ended with '{traj.termination}'")
+    return (f"only {traj.altitude_m[0] / 1e3:.2f}-{traj.altitude_m[-1] / 1e3:.2f} km "
+            f"(t = {traj.time_s[0]:.1f}-{traj.time_s[-1]:.1f} s) analysed: {why}")
 
 
 # ------------------------------------------------------------------------------------------

@@ -225,6 +225,25 @@ def test_cli_reports_writes_files_and_reads_logs(tmp_path):
         assert path in schema, path
 
 
+def test_a_truncated_log_is_analysed_as_partial(tmp_path):
+    """A log cut short (a killed run) is analysed, but the verdict says it is partial and
+    which altitudes it covers, so a band that ends at the cut is not read as the answer."""
+    log = tmp_path / "full.mcap"
+    chuteviz.simulate(load_case("pitch-10", overrides=["initial.altitude_m=3000"]),
+                      sinks=[telemetry.McapWriter(log)])
+    full = telemetry.read_mcap(log)
+    assert ra.analyse(full).partial == ""
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(log.read_bytes()[: log.stat().st_size // 3])
+    part = telemetry.read_mcap(cut)
+    report = ra.analyse(part)
+    assert report.verdict()[0].startswith("PARTIAL: ") and "truncated" in report.partial
+    assert f"{part.altitude_m[-1] / 1e3:.2f} km" in report.partial
+    assert full.altitude_m[-1] < part.altitude_m[-1] - 500.0  # it really stops short
+    r = cli("resonance", str(cut))
+    assert r.returncode == 0 and "PARTIAL: " in r.stdout, r.stderr
+
+
 @pytest.mark.parametrize("args,words", [
     (["resonance", "msl-mars", "--strouhal", "0"], "--strouhal: must be > 0"),
     (["resonance", "msl-mars", "--strouhal", "-0.1"], "--strouhal: must be > 0"),
