@@ -275,59 +275,41 @@ def _skip(buf, p, end, wire):
 
 
 @njit(cache=True)
-def decode_doubles(buf, offs, lens, number_to_slot, out):
-    """Decode messages of double fields: ``out[slot, i]`` from field number n, where
-    ``slot = number_to_slot[n]`` (-1: ignored). Missing fields stay as given (0.0 in proto3).
-    Returns the index of the first malformed message, or -1."""
+def _decode_fields(buf, p, end, number_to_slot, row0, out, i):
+    """Fill ``out[row0 + number_to_slot[n], i]`` from the double fields of the one message in
+    ``buf[p:end]`` (slot -1: ignored); other fields are skipped. False if malformed."""
     dbl = np.empty(1, np.float64)
     dbytes = dbl.view(np.uint8)
     nmax = number_to_slot.shape[0]
-    for i in range(offs.shape[0]):
-        p = offs[i]
-        end = p + lens[i]
-        while p < end:
-            tag, p = _get_varint(buf, p, end)
-            if p < 0:
-                return i
-            number = np.int64(tag >> np.uint64(3))
-            wire = np.int64(tag & np.uint64(7))
-            if wire == 1 and number < nmax and number_to_slot[number] >= 0:
-                if p + 8 > end:
-                    return i
-                for k in range(8):
-                    dbytes[k] = buf[p + k]
-                out[number_to_slot[number], i] = dbl[0]
-                p += 8
-            else:
-                p = _skip(buf, p, end, wire)
-                if p < 0 or p > end:
-                    return i
-    return -1
-
-
-@njit(cache=True)
-def _decode_xyz(buf, p, end, out, row, i, count):
-    """Fill out[row + k, i] from fields 1..count (doubles) of a Vector3 / Quaternion."""
-    dbl = np.empty(1, np.float64)
-    dbytes = dbl.view(np.uint8)
     while p < end:
         tag, p = _get_varint(buf, p, end)
         if p < 0:
             return False
         number = np.int64(tag >> np.uint64(3))
         wire = np.int64(tag & np.uint64(7))
-        if wire == 1 and 1 <= number <= count:
+        if wire == 1 and number < nmax and number_to_slot[number] >= 0:
             if p + 8 > end:
                 return False
             for k in range(8):
                 dbytes[k] = buf[p + k]
-            out[row + number - 1, i] = dbl[0]
+            out[row0 + number_to_slot[number], i] = dbl[0]
             p += 8
         else:
             p = _skip(buf, p, end, wire)
-            if p < 0:
+            if p < 0 or p > end:
                 return False
     return True
+
+
+@njit(cache=True)
+def decode_doubles(buf, offs, lens, number_to_slot, out):
+    """Decode messages of double fields: ``out[slot, i]`` from field number n, where
+    ``slot = number_to_slot[n]`` (-1: ignored). Missing fields stay as given (0.0 in proto3).
+    Returns the index of the first malformed message, or -1."""
+    for i in range(offs.shape[0]):
+        if not _decode_fields(buf, offs[i], offs[i] + lens[i], number_to_slot, 0, out, i):
+            return i
+    return -1
 
 
 @njit(cache=True)
@@ -336,6 +318,9 @@ def decode_frame_transforms(buf, offs, lens, names, name_lens, out):
     ``out[7 f : 7 f + 3, i]`` and rotation (x, y, z, w) into ``out[7 f + 3 : 7 f + 7, i]``.
     Returns the index of the first malformed message, or -1."""
     nframes = names.shape[0]
+    # Vector3 {x=1, y=2, z=3} and Quaternion {x=1, y=2, z=3, w=4}: field n to slot n - 1
+    xyz = np.array([-1, 0, 1, 2], dtype=np.int64)
+    xyzw = np.array([-1, 0, 1, 2, 3], dtype=np.int64)
     for i in range(offs.shape[0]):
         p = offs[i]
         end = p + lens[i]
@@ -384,9 +369,11 @@ def decode_frame_transforms(buf, offs, lens, names, name_lens, out):
                     r_off, r_len = q, flen
                 q += flen
             if frame >= 0:
-                if t_off >= 0 and not _decode_xyz(buf, t_off, t_off + t_len, out, 7 * frame, i, 3):
+                if t_off >= 0 and not _decode_fields(buf, t_off, t_off + t_len, xyz,
+                                                     7 * frame, out, i):
                     return i
-                if r_off >= 0 and not _decode_xyz(buf, r_off, r_off + r_len, out, 7 * frame + 3, i, 4):
+                if r_off >= 0 and not _decode_fields(buf, r_off, r_off + r_len, xyzw,
+                                                     7 * frame + 3, out, i):
                     return i
             p = ft_end
     return -1
