@@ -30,10 +30,10 @@ import numpy as np
 
 import chuteviz
 from chuteviz import telemetry
+from chuteviz.simulation.trajectory import COLUMNS
 from chuteviz.telemetry import _wire
 from chuteviz.telemetry import channels as chm
 from chuteviz.telemetry.writer import _compressor, _Layout
-from chuteviz.trajectory import COLUMNS
 
 
 def straightforward(traj, path: Path) -> tuple[float, int]:

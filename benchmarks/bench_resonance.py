@@ -15,7 +15,9 @@ import time
 import numpy as np
 
 import chuteviz
-from chuteviz import resonance, resonance_analysis as ra
+from chuteviz.analysis import resonance as ra
+from chuteviz.physics import shedding as resonance
+from chuteviz.simulation import resonance_inputs
 
 N = 200
 
@@ -31,9 +33,9 @@ def double_loop(case, ins):
     for i in range(N):
         rho, mu = float(atm.density_kg_m3[i]), float(atm.viscosity_pa_s[i])
         for j in range(N):
-            fn = float(resonance.natural_frequency(rho, float(v[j]), *ins.args))
+            fn = float(resonance.natural_frequency(rho, float(v[j]), *ins.pendulum))
             st_map[i, j] = fn * ins.projected_diameter_m / v[j]
-            vs = float(resonance.critical_speed(rho, float(st[j]), *ins.args,
+            vs = float(resonance.critical_speed(rho, float(st[j]), *ins.pendulum,
                                                 ins.projected_diameter_m))
             re_map[i, j] = rho * vs * ins.nominal_diameter_m / mu
     return st_map, re_map
@@ -42,7 +44,7 @@ def double_loop(case, ins):
 def main() -> None:
     for preset in ("droptest-ringsail", "msl-mars"):
         case = chuteviz.load_case(preset)
-        ins = ra.inputs(case)
+        ins = resonance_inputs(case)
         ra.maps(case, ins, None, N)  # warm up
         t0 = time.perf_counter()
         reps = 20

@@ -12,14 +12,14 @@ core time), and the target (under 60 s on 2 cores).
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import time
 
 import numpy as np
 
-from chuteviz import stability as st
+from chuteviz.analysis import stability as st
 from chuteviz.case import load_case
+from chuteviz.simulation.pool import available_cpus
 
 
 def main() -> None:
@@ -39,14 +39,14 @@ def main() -> None:
     cell_times = []
     for m in (800.0, 1300.0, 2000.0):
         t0 = time.perf_counter()
-        st._map_cell((case, {"payload.mass_kg": m}, h, (80000.0, 0.0), tol))
+        st._map_cell((case, {"payload.mass_kg": m}, h, tol))
         cell_times.append(time.perf_counter() - t0)
     cell = statistics.median(cell_times)
-    print(f"CPU cores available: {len(os.sched_getaffinity(0))}")
+    print(f"CPU cores available: {available_cpus()}")
     print(f"baseline: one mode profile (161 altitudes, with mode naming) {profile * 1e3:.1f} ms; "
           f"one map cell (damping only) {cell * 1e3:.2f} ms")
-    x = st.parse_axis(f"canopy.trailing_distance_m=20:120:{args.n}")
-    y = st.parse_axis(f"payload.mass_kg=400:3000:{args.n}")
+    x = st.MapAxis("canopy.trailing_distance_m", np.linspace(20.0, 120.0, args.n))
+    y = st.MapAxis("payload.mass_kg", np.linspace(400.0, 3000.0, args.n))
     cells = args.n * args.n
     walls = {}
     for workers in (1, 2):

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import tempfile
 import time
@@ -27,6 +26,7 @@ from pathlib import Path
 
 from chuteviz.case import load_case
 from chuteviz.simulation import simulate
+from chuteviz.simulation.pool import available_cpus
 from chuteviz.studies import load_sweep, run_sweep
 
 REPO = Path(__file__).resolve().parents[1]
@@ -66,7 +66,7 @@ def main() -> None:
     ap.add_argument("--no-dask", action="store_true")
     ap.add_argument("--no-monte-carlo", action="store_true")
     args = ap.parse_args()
-    cores = len(os.sched_getaffinity(0))
+    cores = available_cpus()
     print(f"CPU cores available: {cores}")
     one = single_case_s()
     print(f"baseline: single full descent (pitch-10, in-process) {one * 1e3:.1f} ms")

@@ -12,10 +12,10 @@ replay viewer.
 
 __version__ = "0.1.0"
 
-from .case import Case, load_case, preset_names  # noqa: E402
-from .errors import ChutevizError  # noqa: E402
-from .simulation import simulate  # noqa: E402
-from .trajectory import Trajectory  # noqa: E402
+from chuteviz.case import Case, load_case, preset_names  # noqa: E402
+from chuteviz.errors import ChutevizError  # noqa: E402
+from chuteviz.simulation import simulate  # noqa: E402
+from chuteviz.simulation.trajectory import Trajectory  # noqa: E402
 
 __all__ = ["Case", "ChutevizError", "Trajectory", "load_case", "preset_names", "simulate",
            "__version__"]

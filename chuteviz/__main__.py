@@ -1,5 +1,5 @@
 """``python -m chuteviz`` runs the command-line interface."""
 
-from .cli import main
+from chuteviz.cli import main
 
 raise SystemExit(main())

@@ -22,7 +22,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .errors import CaseError
+from chuteviz.errors import CaseError
+from chuteviz.physics.shedding import MARGIN_BANDS_PCT
 
 EQUATION_FORMS = ("consistent", "as-published")
 PLANETS = ("earth", "mars")
@@ -166,7 +167,7 @@ class ResonanceSpec:
     canopy_drag_coefficient: float = _spec(
         0.0, _nonneg(""), "C_d of the chute in IV.B eqs. 3 and 5; 0 = the canopy table's C_T(0)")
     bands_pct: tuple[float, ...] = _spec(
-        (20.0, 30.0), lambda v: None if v and all(x > 0 for x in v) else
+        MARGIN_BANDS_PCT, lambda v: None if v and all(x > 0 for x in v) else
         "must be a non-empty list of positive percentages", "|margin| thresholds [%] (IV.D, IV.E)")
     shedding_force_coefficient: float = _spec(
         0.0, _nonneg(""), "amplitude C of the lateral shedding force C q S0 sin(phase); 0 = off")

@@ -17,7 +17,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .errors import DataFileError
+from chuteviz.errors import DataFileError
 
 
 @dataclass(frozen=True)

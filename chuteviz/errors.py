@@ -24,6 +24,19 @@ class CaseError(ChutevizError):
         super().__init__(f"{where}{key}: {problem}")
 
 
+class OutputExistsError(ChutevizError):
+    """An output exists and replacing it was not asked for (``overwrite``/``force``).
+
+    The message says what is there; ``force_action`` is what forcing would do, for the CLI
+    to offer as ``--force``.
+    """
+
+    def __init__(self, path, what: str = "already exists", force_action: str = "overwrite it"):
+        self.path = path
+        self.force_action = force_action
+        super().__init__(f"{path} {what}")
+
+
 class DataFileError(ChutevizError):
     """A data file (aerodynamic table, atmosphere profile, overlay CSV) is invalid."""
 

@@ -9,7 +9,7 @@ below which each form has an eigenvalue in the right half plane.
 import numpy as np
 
 import chuteviz
-from chuteviz import stability
+from chuteviz.analysis import stability
 
 altitudes = np.arange(80000.0, -1.0, -10000.0)
 for form in ("consistent", "as-published"):

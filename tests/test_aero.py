@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from chuteviz import aero
 from chuteviz.errors import DataFileError
+from chuteviz.physics import aero
 
 
 @pytest.mark.parametrize("name", aero.PRESETS)

@@ -7,11 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from chuteviz import atmosphere as atm
-from chuteviz.errors import AtmosphereRangeError, DataFileError
-
 from conftest import four_significant_digits
+
+from chuteviz.errors import AtmosphereRangeError, DataFileError
+from chuteviz.physics import atmosphere as atm
 
 # A copy of ../shared/reference/ussa1976.csv (the project's shared reference), kept here so the
 # suite runs from any checkout.

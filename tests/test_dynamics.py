@@ -9,8 +9,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import chuteviz
-from chuteviz import atmosphere, simulation
+from chuteviz import simulation
 from chuteviz.case import load_case
+from chuteviz.physics import atmosphere
 
 
 @pytest.fixture(scope="module")

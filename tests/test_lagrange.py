@@ -29,8 +29,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import chuteviz
-from chuteviz import aero, mass
 from chuteviz.case import load_case
+from chuteviz.physics import aero, mass
 
 RHO = 0.4  # [kg/m^3] about 10 km: apparent mass (1650 kg) exceeds the system mass
 THETA0 = 10.0  # [deg] initial pitch

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from chuteviz import mass
+from chuteviz.physics import mass
 
 
 def test_apparent_mass_both_forms_by_hand():

@@ -8,12 +8,15 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import REPO, write_constant_atmosphere
 
 import chuteviz
-from chuteviz import resonance, resonance_analysis as ra, telemetry
+from chuteviz import telemetry
+from chuteviz.analysis import resonance as ra
+from chuteviz.analysis.metrics import resonance_bands
 from chuteviz.case import load_case
-
-from conftest import REPO, write_constant_atmosphere
+from chuteviz.physics import shedding as resonance
+from chuteviz.simulation import resonance_inputs
 
 G_EARTH, G_MARS = 9.80665, 3.711
 
@@ -56,7 +59,7 @@ def test_frequencies_match_a_hand_calculation(preset, altitude, rho):
     atm = ra._atmosphere_on(case, np.array([altitude]), "map_altitude_m")
     assert float(atm.density_kg_m3[0]) == pytest.approx(rho, rel=5e-4)
     rho = float(atm.density_kg_m3[0])
-    ins = ra.inputs(case)
+    ins = resonance_inputs(case)
     cd = ins.canopy_drag_coefficient
     hand = _by_hand(rho, 0.0, p.mass_kg, p.inertia_kg_m2, p.drag_area_m2, c.mass_kg, cd,
                     c.diameter_m, c.projected_diameter_ratio, c.trailing_distance_m,
@@ -69,9 +72,9 @@ def test_frequencies_match_a_hand_calculation(preset, altitude, rho):
     assert float(resonance.steady_descent_velocity(rho, p.mass_kg + c.mass_kg,
                                                    cd * s0 + p.drag_area_m2, g)) == \
         pytest.approx(v, rel=1e-12)
-    assert ins.canopy_inertia_seed_kg_m2 == pytest.approx(hand["i_chute"], rel=1e-12)
-    assert ins.seed_args[6] * rho == pytest.approx(hand["m_a"], rel=1e-12)
-    assert float(resonance.natural_frequency(rho, v, *ins.seed_args)) == \
+    assert ins.ivb.canopy_inertia_kg_m2 == pytest.approx(hand["i_chute"], rel=1e-12)
+    assert ins.ivb.apparent_mass_per_density_m3 * rho == pytest.approx(hand["m_a"], rel=1e-12)
+    assert float(resonance.natural_frequency(rho, v, *ins.ivb)) == \
         pytest.approx(hand["f_n"], rel=1e-12)
     assert float(resonance.pvs_frequency(v, 0.17, ins.projected_diameter_m)) == \
         pytest.approx(hand["f_pvs"], rel=1e-12)
@@ -91,15 +94,15 @@ def test_margin_sign_and_zero_crossing():
     assert abs(fp - fn) / fn < 1e-3
     assert 5000.0 < tr.altitude_m[i] < 12000.0  # measured 8.4 km
     # bands: contiguous altitude ranges inside the threshold
-    assert resonance.bands([5, 4, 3, 2, 1, 0], [50, 10, 5, -15, 40, 1], 20) == [(4.0, 2.0),
+    assert resonance_bands([5, 4, 3, 2, 1, 0], [50, 10, 5, -15, 40, 1], 20) == [(4.0, 2.0),
                                                                                   (0.0, 0.0)]
-    assert resonance.bands([2, 1], [np.nan, 90], 20) == []
+    assert resonance_bands([2, 1], [np.nan, 90], 20) == []
 
 
 def _st_crit_independent(rho, v, case):
     """St_crit = f_n d_p / V with f_n from the hand calculation (not chuteviz)."""
     c, p = case.canopy, case.payload
-    cd = ra.inputs(case).canopy_drag_coefficient
+    cd = resonance_inputs(case).canopy_drag_coefficient
     f = _by_hand(rho, v, p.mass_kg, p.inertia_kg_m2, p.drag_area_m2, c.mass_kg, cd, c.diameter_m,
                  c.projected_diameter_ratio, c.trailing_distance_m, c.half_sphere_coefficient,
                  G_EARTH if case.planet == "earth" else G_MARS, 0.17)["f_n"]
@@ -112,7 +115,7 @@ def test_map_contours_pass_through_independent_points(preset):
     the map, interpolated there, reads 0.17 to 0.5% (grid interpolation). Every Re-map speed
     V* satisfies f_PVS(V*) = f_n(V*) when plugged back in, to 1e-9."""
     case = load_case(preset)
-    ins = ra.inputs(case)
+    ins = resonance_inputs(case)
     sm, rm = ra.maps(case, ins, None, n=200)
     for k in (40, 100, 160):
         h = sm.altitude_m[k]
@@ -126,12 +129,12 @@ def test_map_contours_pass_through_independent_points(preset):
             lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
         assert np.interp(0.5 * (lo + hi), sm.x, sm.values[k]) == pytest.approx(0.17, rel=5e-3)
     atm = ra._atmosphere_on(case, rm.altitude_m, "map_altitude_m")
-    re, v = resonance.reynolds_map(atm.density_kg_m3, atm.viscosity_pa_s, rm.x, ins.args,
+    re, v = resonance.reynolds_map(atm.density_kg_m3, atm.viscosity_pa_s, rm.x, ins.pendulum,
                                    ins.projected_diameter_m, ins.nominal_diameter_m)
     ok = np.isfinite(v)
     rho = np.broadcast_to(atm.density_kg_m3[:, None], v.shape)
     st = np.broadcast_to(rm.x[None, :], v.shape)
-    fn = resonance.natural_frequency(rho[ok], v[ok], *ins.args)
+    fn = resonance.natural_frequency(rho[ok], v[ok], *ins.pendulum)
     fp = resonance.pvs_frequency(v[ok], st[ok], ins.projected_diameter_m)
     np.testing.assert_allclose(fp, fn, rtol=1e-9)
     np.testing.assert_allclose(re[ok], (rho * v * ins.nominal_diameter_m
@@ -158,9 +161,10 @@ def test_shedding_force_shows_resonance_at_constant_density(tmp_path):
     rho = 0.1
     atm = write_constant_atmosphere(tmp_path / "rho.csv", rho)
     base = load_case("baseline", {"atmosphere": str(atm), "initial.altitude_m": 30000.0})
-    ins = ra.inputs(base)
-    p = ins.five_dof_args
-    v = float(resonance.steady_descent_velocity(rho, p[0] + p[3], p[5], ins.gravity_m_s2))
+    ins = resonance_inputs(base)
+    p = ins.five_dof
+    v = float(resonance.steady_descent_velocity(rho, p.system_mass_kg, p.canopy_drag_area_m2,
+                                                   ins.gravity_m_s2))
     free = chuteviz.simulate(base.with_overrides({"initial.velocity_m_s": [0, 0, v],
                                                   "initial.pitch_deg": 1.0,
                                                   "solver.max_time_s": 200.0}))

@@ -9,15 +9,14 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import REPO
 from scipy.optimize import curve_fit
 
-from chuteviz import stability as st
+from chuteviz.analysis import stability as st
 from chuteviz.case import load_case
-from chuteviz.resonance import natural_frequency
-from chuteviz.resonance_analysis import inputs
-from chuteviz.simulation import GRAVITY_M_S2, aero_for, simulate
+from chuteviz.physics.shedding import natural_frequency
+from chuteviz.simulation import GRAVITY_M_S2, aero_for, resonance_inputs, simulate
 from chuteviz.studies import case_metrics
-from conftest import REPO
 
 G = GRAVITY_M_S2["earth"]
 
@@ -79,7 +78,7 @@ def test_pendulum_frequency_against_the_seed_formula(consistent):
     # (high dynamic pressure) and the seed formula runs high where it is not (docs).
     prof = consistent
     seed = natural_frequency(prof.density_kg_m3, prof.trim_speed_m_s,
-                             *inputs(prof.case).five_dof_args)
+                             *resonance_inputs(prof.case).five_dof)
     lin = prof.modes["pitch_pendulum"].natural_frequency_hz
     ratio = seed / lin
     h = prof.altitude_m
@@ -155,8 +154,8 @@ def test_glide_trim_of_a_canopy_with_a_non_zero_trim_angle():
 
 
 def test_stability_map_reproduces_the_design_trends():
-    x = st.parse_axis("canopy.trailing_distance_m=20:120:5")
-    y = st.parse_axis("payload.mass_kg=400:3000:5")
+    x = st.MapAxis("canopy.trailing_distance_m", np.linspace(20.0, 120.0, 5))
+    y = st.MapAxis("payload.mass_kg", np.linspace(400.0, 3000.0, 5))
     cons = st.stability_map(load_case("baseline"), x, y, band_m=(10000.0, 0.0))
     assert np.all(np.isnan(cons.crossing_altitude_m))   # never unstable
     low = cons.band_minima["10_0km"]                    # rows: mass, columns: length

@@ -11,14 +11,14 @@ import sys
 
 import numpy as np
 import pytest
-
-from chuteviz import metrics as m
-from chuteviz.case import load_case
-from chuteviz.studies import case_metrics, load_sweep, run_sweep
-from chuteviz.studies.metrics import steady_dynamic_pressure
-from chuteviz.studies.spec import SweepError
-from chuteviz.trajectory import Trajectory
 from conftest import REPO
+
+from chuteviz.analysis import metrics as m
+from chuteviz.case import load_case
+from chuteviz.simulation import steady_descent_q_pa
+from chuteviz.simulation.trajectory import Trajectory
+from chuteviz.studies import case_metrics, load_sweep, run_sweep
+from chuteviz.studies.spec import SweepError
 
 # ------------------------------------------------------------------------------------------
 # metrics on synthetic signals
@@ -100,7 +100,7 @@ def _synthetic_trajectory():
     cols = {
         "time_s": t, "altitude_m": h, "total_angle_of_attack_rad": alpha,
         "rss_rate_rad_s": np.radians(0.5 * np.exp(-(80000.0 - h) / 5000.0)),
-        "dynamic_pressure_pa": steady_dynamic_pressure(case) * (1 + 2 * np.exp(-t / 100.0)),
+        "dynamic_pressure_pa": steady_descent_q_pa(case) * (1 + 2 * np.exp(-t / 100.0)),
         "cg_fraction": h / 80000.0, "payload_to_cg_m": np.full_like(t, 45.0),
         "canopy_to_cg_m": np.full_like(t, 15.0), "payload_east_m": np.zeros_like(t),
         "payload_north_m": np.zeros_like(t), "canopy_east_m": 60.0 * te,
@@ -237,7 +237,7 @@ def _table(out):
 def serial_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("serial")
     spec = load_sweep(_write(tmp, FAST))
-    res = run_sweep(spec, tmp / "out", workers=1, progress=False)
+    res = run_sweep(spec, tmp / "out", workers=1)
     return spec, res, tmp
 
 
@@ -263,12 +263,12 @@ def test_serial_sweep_writes_every_output(serial_run):
 def test_two_workers_and_dask_give_identical_tables(serial_run, tmp_path):
     spec, _, tmp = serial_run
     reference = _table(tmp / "out")
-    run_sweep(spec, tmp_path / "two", workers=2, progress=False)
+    run_sweep(spec, tmp_path / "two", workers=2)
     assert _table(tmp_path / "two") == reference
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        run_sweep(spec, tmp_path / "dask", dask=cluster.scheduler_address, progress=False)
+        run_sweep(spec, tmp_path / "dask", dask=cluster.scheduler_address)
     assert _table(tmp_path / "dask") == reference
 
 
@@ -282,12 +282,12 @@ def test_interrupted_sweep_resumes_and_runs_each_case_once(serial_run, tmp_path)
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(spec, tmp_path, workers=2, progress=False, on_row=interrupt)
+        run_sweep(spec, tmp_path, workers=2, on_row=interrupt)
     journal = (tmp_path / "cases.jsonl").read_text().splitlines()
     assert len(journal) == 3 and not (tmp_path / "results.csv").exists()
     with open(tmp_path / "cases.jsonl", "a") as f:
         f.write('{"case": 7, "stat')  # a line cut short by the interruption
-    res = run_sweep(spec, tmp_path, workers=2, progress=False)
+    res = run_sweep(spec, tmp_path, workers=2)
     assert res.ran == 5
     cases = []
     for line in (tmp_path / "cases.jsonl").read_text().splitlines():
@@ -297,7 +297,7 @@ def test_interrupted_sweep_resumes_and_runs_each_case_once(serial_run, tmp_path)
             pass
     assert sorted(cases) == list(range(8))  # every case ran exactly once
     assert _table(tmp_path) == _table(tmp / "out")
-    assert run_sweep(spec, tmp_path, progress=False).ran == 0  # a third run has nothing to do
+    assert run_sweep(spec, tmp_path).ran == 0  # a third run has nothing to do
 
 
 def test_a_different_sweep_in_the_same_folder_is_refused(serial_run, tmp_path):
@@ -306,10 +306,10 @@ def test_a_different_sweep_in_the_same_folder_is_refused(serial_run, tmp_path):
     from chuteviz.errors import ChutevizError
 
     with pytest.raises(ChutevizError, match="different sweep"):
-        run_sweep(other, tmp / "out", progress=False)
+        run_sweep(other, tmp / "out")
     with_set = load_sweep(tmp / "sweep.toml", ["payload.mass_kg=1000"])  # same file, --set
     with pytest.raises(ChutevizError, match="different sweep"):
-        run_sweep(with_set, tmp / "out", progress=False)
+        run_sweep(with_set, tmp / "out")
     assert (tmp / "out" / "results.csv").exists()  # nothing lost
 
 
@@ -319,7 +319,7 @@ base = "baseline"
 [grid]  # the second case climbs out of the top of the atmosphere table
 "initial.velocity_m_s" = [[0.0, 0.0, 100.0], [0.0, 0.0, -3000.0], [0.0, 0.0, 60.0]]
 """))
-    res = run_sweep(spec, tmp_path / "out", workers=2, progress=False)
+    res = run_sweep(spec, tmp_path / "out", workers=2)
     rows = list(csv.DictReader(open(tmp_path / "out" / "results.csv")))
     assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
     assert "outside the 'us1976' atmosphere" in rows[1]["error"]
@@ -340,7 +340,7 @@ base = "pitch-10"
 [output]
 mcap_rate_hz = 2.0
 """))
-    run_sweep(spec, tmp_path / "out", save_mcap=True, progress=False)
+    run_sweep(spec, tmp_path / "out", save_mcap=True)
     from chuteviz.simulation import simulate
     from chuteviz.telemetry import read_mcap
     from chuteviz.viewer.app import load_runs

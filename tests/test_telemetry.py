@@ -1,4 +1,5 @@
-"""MCAP telemetry: the chuteviz.v1 contract, round trips, truncation, foreign readers."""
+"""MCAP telemetry: the chuteviz.v2 contract (and reading v1), round trips, truncation,
+foreign readers."""
 
 from __future__ import annotations
 
@@ -12,14 +13,13 @@ import time
 
 import numpy as np
 import pytest
+from conftest import REPO
 
 import chuteviz
 from chuteviz import telemetry
 from chuteviz.case import load_case
 from chuteviz.telemetry import channels as chm
 from chuteviz.telemetry.reader import McapError
-
-from conftest import REPO
 
 SHORT = {"initial.altitude_m": 3000.0}  # a ~5 minute descent: 6k samples
 
@@ -63,12 +63,12 @@ def test_channels_topics_fields_and_metadata(run):
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
         attachments = {a.name: a.data for a in reader.iter_attachments()}
     assert topics == {"/tf": "foxglove.FrameTransforms",
-                      "/chute/attitude": "chuteviz.v1.Attitude",
-                      "/chute/rates": "chuteviz.v1.Rates",
-                      "/chute/cg": "chuteviz.v1.CenterOfGravity",
-                      "/chute/flight": "chuteviz.v1.FlightState",
-                      "/chute/state": "chuteviz.v1.State",
-                      "/chute/resonance": "chuteviz.v1.Resonance"}
+                      "/chute/attitude": "chuteviz.v2.Attitude",
+                      "/chute/rates": "chuteviz.v2.Rates",
+                      "/chute/cg": "chuteviz.v2.CenterOfGravity",
+                      "/chute/flight": "chuteviz.v2.FlightState",
+                      "/chute/state": "chuteviz.v2.State",
+                      "/chute/resonance": "chuteviz.v2.Resonance"}
     fields = {c.topic: [f.name for f in c.fields] for c in chm.CHANNELS}
     assert fields["/chute/attitude"] == ["pitch_deg", "yaw_deg", "heading_deg",
                                          "total_angle_of_attack_deg", "tilt_deg"]
@@ -87,7 +87,7 @@ def test_channels_topics_fields_and_metadata(run):
         assert chunk.compression == "lz4"
     assert meta["chuteviz"]["equations"] == "consistent"
     assert meta["chuteviz"]["version"] == chuteviz.__version__
-    assert meta["chuteviz"]["schema"] == "chuteviz.v1" and "random_seed" in meta["chuteviz"]
+    assert meta["chuteviz"]["schema"] == "chuteviz.v2" and "random_seed" in meta["chuteviz"]
     assert float(meta["solver"]["rtol"]) == 1e-8
     assert meta["case"]["toml"] == traj.case.to_toml()
     assert attachments["case.toml"].decode() == traj.case.to_toml()
@@ -100,8 +100,8 @@ def test_summary_indexes_point_at_their_records(run):
     sizes, each message index on a MessageIndex of its channel, and each of its entries on a
     Message of that channel and log time inside the decompressed chunk."""
     import lz4.frame
-    from mcap.records import Chunk, Message, MessageIndex
     from mcap.reader import make_reader
+    from mcap.records import Chunk, Message, MessageIndex
     from mcap.stream_reader import StreamReader, breakup_chunk
 
     path, _ = run
@@ -308,12 +308,12 @@ def _foreign_log(path, schema_name, fields, topic="/chute/attitude"):
 @pytest.mark.parametrize("make,words", [
     (lambda p: p.write_text("time,altitude\n0,1000\n"), "not an MCAP file"),
     (lambda p: p.write_bytes(b""), "not an MCAP file"),
+    (lambda p: _foreign_log(p, "chuteviz.v3.Attitude", ["t_s", "pitch_deg"]),
+     "uses schema 'chuteviz.v3.Attitude'; this chuteviz reads chuteviz.v2 and chuteviz.v1"),
     (lambda p: _foreign_log(p, "chuteviz.v2.Attitude", ["t_s", "pitch_deg"]),
-     "uses schema 'chuteviz.v2.Attitude'; this chuteviz reads chuteviz.v1"),
-    (lambda p: _foreign_log(p, "chuteviz.v1.Attitude", ["t_s", "pitch_deg"]),
      "has no double field 'yaw_deg'"),
     (lambda p: _foreign_log(p, "my.Thing", ["x"], topic="/chute/attitude"),
-     "has schema 'my.Thing', expected 'chuteviz.v1.Attitude'"),
+     "has schema 'my.Thing', expected 'chuteviz.v2.Attitude'"),
     (lambda p: _foreign_log(p, "my.Thing", ["x"], topic="/camera"), "no chuteviz telemetry"),
 ], ids=["csv", "empty", "newer-schema", "missing-field", "wrong-schema", "foreign-topics"])
 def test_bad_files_give_one_line_and_exit_2(tmp_path, make, words):
@@ -386,7 +386,7 @@ def test_write_mcap_of_a_finished_trajectory_reads_back_the_same(tmp_path, run):
 
 
 def test_every_trajectory_column_has_a_home_in_the_log():
-    from chuteviz.trajectory import COLUMNS
+    from chuteviz.simulation.trajectory import COLUMNS
 
     assert chm.covered_columns() == set(COLUMNS)
 
@@ -394,3 +394,19 @@ def test_every_trajectory_column_has_a_home_in_the_log():
 def test_docs_list_every_channel_and_field():
     text = (REPO / "docs" / "telemetry.md").read_text()
     assert chm.markdown_table() in text, "regenerate with python -m chuteviz.telemetry.channels"
+
+
+def test_a_v1_log_reads_with_the_renamed_field_under_its_v2_name():
+    """tests/data/v1-droptest-1s.mcap was written by chuteviz 0.1.0 before the v2 rename
+    (``chuteviz simulate droptest-ringsail --set solver.max_time_s=1 -o ...``). Every column,
+    the renamed f_n (IV.B) among them, must equal a fresh run of the same case within the
+    wire round trip's 1e-12 relative: the integration did not change, only the name."""
+    log = telemetry.read_mcap(REPO / "tests" / "data" / "v1-droptest-1s.mcap")
+    fresh = chuteviz.simulate(load_case("droptest-ringsail", {"solver.max_time_s": 1.0}))
+    assert log.names == fresh.names and len(log) == len(fresh) == 23
+    for name in fresh.names:
+        np.testing.assert_allclose(log[name], fresh[name], rtol=1e-12, atol=0, err_msg=name)
+    assert np.all(np.isfinite(log["natural_frequency_ivb_hz"]))
+    assert log.termination == "max_time"
+    assert "schema chuteviz.v1" in telemetry.info(REPO / "tests" / "data" /
+                                                 "v1-droptest-1s.mcap").format()

@@ -9,14 +9,13 @@ import time
 
 import numpy as np
 import pytest
+from conftest import REPO
 
 import chuteviz
 from chuteviz import telemetry, viewer
 from chuteviz.case import load_case
 from chuteviz.errors import DataFileError
 from chuteviz.viewer import headless
-
-from conftest import REPO
 
 SHORT = {"initial.altitude_m": 3000.0, "initial.pitch_deg": 10.0}
 needs_vulkan = pytest.mark.skipif(not headless.vulkan_available(),

@@ -10,17 +10,15 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
-import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
-from ..errors import ChutevizError
-from .metrics import MetricSettings, case_metrics
-from .spec import CaseTask, SweepSpec
+from chuteviz.errors import ChutevizError, OutputExistsError
+from chuteviz.studies.case_metrics import MetricSettings, case_metrics
+from chuteviz.studies.spec import CaseTask, SweepSpec
 
 
 @dataclass(frozen=True)
@@ -37,7 +35,7 @@ class Job:
 
 def run_case(job: Job) -> dict:
     """Simulate one case and measure it; failures are recorded, never raised."""
-    from ..simulation import simulate
+    from chuteviz.simulation import simulate
 
     t0 = time.perf_counter()
     row = {"case": job.task.index, "seed": job.task.seed, "params": job.task.overrides,
@@ -51,7 +49,7 @@ def run_case(job: Job) -> dict:
             row["status"] = "failed"
             row["error"] = f"did not land within solver.max_time_s ({traj.termination})"
         if job.mcap_path:
-            from ..telemetry import write_mcap
+            from chuteviz.telemetry import write_mcap
 
             k = max(1, int(round(case.solver.output_rate_hz / job.mcap_rate_hz)))
             write_mcap(traj.decimated(k), job.mcap_path, overwrite=True)
@@ -93,45 +91,17 @@ class Journal:
             f.flush()
 
 
-class Progress:
-    """Cases done, failed, and the time remaining, on stderr: a live bar on a terminal, a
-    line every 10% otherwise (logs, CI)."""
+@dataclass(frozen=True)
+class SweepProgress:
+    """Where a running sweep is, as handed to ``run_sweep(progress=...)`` after each case."""
 
-    def __init__(self, name: str, total: int, already: int, enabled: bool):
-        self.name, self.total, self.done, self.failed = name, total, already, 0
-        self.start, self.first = time.perf_counter(), already
-        self.enabled = enabled and total > 0
-        self.tty = sys.stderr.isatty()
-        self.last, self.last_decile = 0.0, 10 * already // max(total, 1)
-        self.printed = -1
-
-    def update(self, row: dict | None = None, final: bool = False) -> None:
-        if row is not None:
-            self.done += 1
-            self.failed += row["status"] != "ok"
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        decile = 10 * self.done // self.total
-        if self.tty and now - self.last < 0.2 and not final:
-            return
-        if not self.tty and (decile == self.last_decile and not final
-                             or final and self.printed == self.done):
-            return
-        self.last, self.last_decile, self.printed = now, decile, self.done
-        ran = self.done - self.first
-        rate = ran / (now - self.start) if ran else 0.0
-        eta = (self.total - self.done) / rate if rate else float("nan")
-        filled = int(30 * self.done / self.total)
-        bar = "#" * filled + "." * (30 - filled)
-        eta_s = f"{eta:5.0f} s" if math.isfinite(eta) else "    ? s"
-        text = (f"{self.name} [{bar}] {self.done}/{self.total} done, {self.failed} failed, "
-                f"{rate:5.1f} cases/s, {eta_s} left")
-        if self.tty:
-            sys.stderr.write("\r" + text + ("\n" if final else ""))
-        else:
-            sys.stderr.write(text + "\n")
-        sys.stderr.flush()
+    name: str
+    total: int       # cases in the sweep
+    done: int        # cases finished, including those of an earlier run
+    failed: int      # cases of this run that failed
+    resumed: int     # cases already finished when this run started
+    elapsed_s: float
+    final: bool = False
 
 
 @dataclass
@@ -152,8 +122,8 @@ def _local(jobs: list[Job], workers: int) -> Iterable[dict]:
         for j in jobs:
             yield run_case(j)
         return
-    from .._pool import process_pool
-    from ..simulation import ensure_compiled
+    from chuteviz.simulation import ensure_compiled
+    from chuteviz.simulation.pool import process_pool
 
     with process_pool(workers, ensure_compiled) as pool:
         pending = set()
@@ -177,12 +147,12 @@ def _dask(jobs: list[Job], address: str) -> Iterable[dict]:
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
-        raise ChutevizError("--dask needs dask[distributed]: "
+        raise ChutevizError("a Dask sweep needs dask[distributed]: "
                             "pip install 'chuteviz[dask]'") from None
     try:
         client = Client(address, timeout=10)
     except OSError as e:
-        raise ChutevizError(f"--dask {address}: cannot reach the scheduler ({e})") from None
+        raise ChutevizError(f"Dask scheduler {address}: cannot reach it ({e})") from None
     futures = []
     try:
         futures = client.map(run_case, jobs, pure=False)
@@ -190,7 +160,7 @@ def _dask(jobs: list[Job], address: str) -> Iterable[dict]:
             try:
                 row = f.result()
             except Exception as e:  # run_case records its own failures: this is the worker
-                raise ChutevizError(f"--dask {address}: a worker could not run case "
+                raise ChutevizError(f"Dask scheduler {address}: a worker could not run case "
                                     f"{jobs[futures.index(f)].task.index} ({type(e).__name__}: "
                                     f"{e}); every worker needs chuteviz installed") from None
             yield row
@@ -200,7 +170,8 @@ def _dask(jobs: list[Job], address: str) -> Iterable[dict]:
 
 
 def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: str | None = None,
-              save_mcap: bool | None = None, progress: bool = True, force: bool = False,
+              save_mcap: bool | None = None,
+              progress: Callable[[SweepProgress], None] | None = None, force: bool = False,
               max_cases: int | None = None, on_row: Callable[[dict], None] | None = None
               ) -> SweepResult:
     """Run (or resume) a sweep into ``out_dir``.
@@ -210,6 +181,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: s
     workers : local processes (1 runs in this process)
     dask : address of a Dask distributed scheduler, e.g. tcp://127.0.0.1:8786
     save_mcap : keep each case's log, decimated to the sweep's ``output.mcap_rate_hz``
+    progress : called with a :class:`SweepProgress` after each case and once at the end
     force : start afresh even if ``out_dir`` holds a different sweep
     max_cases : stop after running this many cases (the rest run on resume)
     """
@@ -218,8 +190,8 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: s
     stamp = out / "sweep.toml"
     if stamp.exists() and stamp.read_text() != spec.source_text:
         if not force:
-            raise ChutevizError(f"{out} holds the results of a different sweep file; use another "
-                                "-o folder, or --force to start over")
+            raise OutputExistsError(out, "holds the results of a different sweep file",
+                                    "start over")
         for f in ("cases.jsonl", "results.csv", "results.parquet", "summary.md"):
             (out / f).unlink(missing_ok=True)
     stamp.write_text(spec.source_text)
@@ -234,27 +206,33 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: s
         (out / "runs").mkdir(exist_ok=True)
     jobs = [Job(t, base, spec.metrics, str(out / "runs" / f"case-{t.index:05d}.mcap") if keep
                 else None, spec.mcap_rate_hz, spec.name) for t in todo]
-    bar = Progress(spec.name, spec.n_cases, len(done), progress)
     t0 = time.perf_counter()
-    ran = 0
+    resumed, ran, failed = len(done), 0, 0
+
+    def report(final: bool = False) -> None:
+        if progress is not None:
+            progress(SweepProgress(spec.name, spec.n_cases, len(done), failed, resumed,
+                                   time.perf_counter() - t0, final))
+
     try:
         for row in (_dask(jobs, dask) if dask else _local(jobs, workers)):
             journal.append(row)
             done[row["case"]] = row
             ran += 1
-            bar.update(row)
+            failed += row["status"] != "ok"
+            report()
             if on_row:
                 on_row(row)
     except BaseException:  # interrupted, or the executor failed: the journal has the rest
         if ran:
-            bar.update(final=True)
+            report(final=True)
         raise
-    bar.update(final=True)
+    report(final=True)
     wall = time.perf_counter() - t0
     rows = [done[i] for i in sorted(done)]
     result = SweepResult(out, rows, wall, ran)
     if len(done) == spec.n_cases:
-        from .outputs import write_outputs
+        from chuteviz.reports.sweep import write_outputs
 
         result.files = write_outputs(spec, rows, out)
     return result

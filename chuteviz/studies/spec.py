@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from ..case import Case, CaseError, load_case
-from ..errors import ChutevizError
-from .metrics import MetricSettings
+from chuteviz.case import Case, CaseError, load_case
+from chuteviz.errors import ChutevizError
+from chuteviz.studies.case_metrics import MetricSettings
 
 DISTRIBUTIONS = ("normal", "uniform", "truncated-normal")
 _TOP = {"name", "description", "base", "seed", "set", "grid", "zip", "monte_carlo", "metrics",
@@ -132,7 +132,7 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpe
     SweepError, CaseError
         One line naming the file and the key.
     """
-    from ..case import parse_assignment
+    from chuteviz.case import parse_assignment
 
     p = Path(path)
     label = str(p)

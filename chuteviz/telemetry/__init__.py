@@ -8,11 +8,11 @@ the trajectory, tolerating files cut short.
 >>> traj = telemetry.read_mcap("recordings/coning-20.mcap")       # doctest: +SKIP
 """
 
-from .channels import CHANNELS, TF_TOPIC
-from .export import export
-from .info import LogInfo, info
-from .reader import Log, McapError, read_log, read_mcap
-from .writer import McapWriter, write_mcap
+from chuteviz.telemetry.channels import CHANNELS, TF_TOPIC
+from chuteviz.telemetry.export import export
+from chuteviz.telemetry.info import LogInfo, info
+from chuteviz.telemetry.reader import Log, McapError, read_log, read_mcap
+from chuteviz.telemetry.writer import McapWriter, write_mcap
 
 __all__ = ["CHANNELS", "TF_TOPIC", "Log", "LogInfo", "McapError", "McapWriter", "export", "info",
            "read_log", "read_mcap", "write_mcap"]

@@ -1,11 +1,16 @@
 """The telemetry channels: one table that drives the schemas, writer, reader, export and docs.
 
 A chuteviz channel is a topic with a protobuf message of ``double`` fields in the package
-``chuteviz.v1``. Field 1 is always ``t_s``, the simulation time; the others come from
+``chuteviz.v2``. Field 1 is always ``t_s``, the simulation time; the others come from
 trajectory columns, each scaled by a constant (radians become degrees on the wire). Adding a
 channel is one :class:`Channel` entry in ``CHANNELS``. Adding a field means appending it to
-its channel: numbers are assigned in order and are part of the v1 contract, so never reorder
-or remove fields. Do that in a ``chuteviz.v2`` package instead.
+its channel: numbers are assigned in order and are part of the contract, so never reorder
+or remove fields. Renaming one is a new package.
+
+``chuteviz.v2`` differs from ``chuteviz.v1`` by one field name, at the same number:
+``Resonance.natural_frequency_seed_hz`` became ``natural_frequency_ivb_hz`` (the seed
+paper's Section IV.B chain; "seed" now means only random seeds). v1 logs still read, with
+that field under its v2 name (:data:`V1_FIELD_NAMES`).
 
 ``/tf`` is the Foxglove ``foxglove.FrameTransforms`` schema, so Foxglove and Rerun can
 place the frames; its layout is fixed by Foxglove.
@@ -18,10 +23,14 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..dynamics import OUTPUT_NAMES
+from chuteviz.physics.outputs import OUTPUT_NAMES
 
-PACKAGE = "chuteviz.v1"
-PROTO_FILE = "chuteviz/v1/chute.proto"
+PACKAGE = "chuteviz.v2"
+PROTO_FILE = "chuteviz/v2/chute.proto"
+#: Packages the reader accepts, newest first.
+READABLE_PACKAGES = ("chuteviz.v2", "chuteviz.v1")
+#: v2 field name -> its name in chuteviz.v1 (same field number), where they differ.
+V1_FIELD_NAMES = {"natural_frequency_ivb_hz": "natural_frequency_seed_hz"}
 DEG = 180.0 / np.pi
 
 
@@ -38,7 +47,7 @@ class Field:
 
 @dataclass(frozen=True)
 class Channel:
-    """A topic and its message (``chuteviz.v1.<message>``)."""
+    """A topic and its message (``chuteviz.v2.<message>``)."""
 
     topic: str
     message: str
@@ -116,7 +125,7 @@ CHANNELS: tuple[Channel, ...] = (
         F("pvs_frequency_hz", "pvs_frequency_hz", "Hz", "f_PVS = St V / d_p"),
         F("frequency_margin_pct", "frequency_margin_pct", "%", "100 (f_PVS - f_n) / f_n"),
         F("strouhal", "strouhal", "-", "St used"),
-        F("natural_frequency_seed_hz", "natural_frequency_seed_hz", "Hz",
+        F("natural_frequency_ivb_hz", "natural_frequency_ivb_hz", "Hz",
           "f_n by the seed's IV.B chain (half-sphere apparent mass, eq. 3 inertia)"),
         F("natural_frequency_5dof_hz", "natural_frequency_5dof_hz", "Hz",
           "f_n with the 5-DOF model's own mass properties"),
@@ -139,7 +148,7 @@ MODES = Channel("/chute/modes", "Modes",
     F("max_growth_rate_1_s", "max_growth_rate_1_s", "1/s",
       "largest real part of all eigenvalues (> 0: unstable)"),
 ))
-MODES_PROTO_FILE = "chuteviz/v1/modes.proto"
+MODES_PROTO_FILE = "chuteviz/v2/modes.proto"
 del F
 
 TF_TOPIC = "/tf"
@@ -153,6 +162,11 @@ TF_FRAMES: tuple[tuple[str, tuple[str, str, str]], ...] = (
     ("canopy", ("canopy_east_m", "canopy_north_m", "canopy_altitude_m")),
 )
 TF_ROTATION = ("quat_x", "quat_y", "quat_z", "quat_w")
+
+
+def wire_name(field_name: str, package: str) -> str:
+    """The name a field has in a schema package (v1 names differ for a few fields)."""
+    return V1_FIELD_NAMES.get(field_name, field_name) if package == "chuteviz.v1" else field_name
 
 
 def channel(topic: str) -> Channel:
@@ -178,7 +192,7 @@ assert covered_columns() == set(OUTPUT_NAMES), sorted(set(OUTPUT_NAMES) ^ covere
 
 @lru_cache(maxsize=None)
 def custom_schema_bytes() -> bytes:
-    """Serialized FileDescriptorSet of ``chuteviz/v1/chute.proto`` (all chuteviz messages)."""
+    """Serialized FileDescriptorSet of ``chuteviz/v2/chute.proto`` (all chuteviz messages)."""
     from google.protobuf import descriptor_pb2
 
     fdp = descriptor_pb2.FileDescriptorProto(name=PROTO_FILE, package=PACKAGE, syntax="proto3")
@@ -193,7 +207,7 @@ def custom_schema_bytes() -> bytes:
 
 @lru_cache(maxsize=None)
 def modes_schema_bytes() -> bytes:
-    """Serialized FileDescriptorSet of ``chuteviz/v1/modes.proto`` (``/chute/modes``)."""
+    """Serialized FileDescriptorSet of ``chuteviz/v2/modes.proto`` (``/chute/modes``)."""
     from google.protobuf import descriptor_pb2
 
     fdp = descriptor_pb2.FileDescriptorProto(name=MODES_PROTO_FILE, package=PACKAGE,

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ChutevizError
-from . import channels as chm
-from .reader import McapError, read_log
+from chuteviz.errors import ChutevizError, OutputExistsError
+from chuteviz.telemetry import channels as chm
+from chuteviz.telemetry.reader import McapError, read_log
 
 
 def table(path: str | Path) -> dict[str, np.ndarray]:
@@ -51,7 +51,7 @@ def export(path: str | Path, out_path: str | Path, *, overwrite: bool = False) -
         raise ChutevizError(f"{out_path}: unknown export format '{suffix or '(none)'}'; "
                             "use a .csv or .parquet file name")
     if out_path.exists() and not overwrite:
-        raise ChutevizError(f"{out_path} already exists; pass --force to overwrite it")
+        raise OutputExistsError(out_path)
     cols = table(path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".parquet":

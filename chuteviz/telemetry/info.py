@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .reader import scan
+from chuteviz.telemetry.reader import scan
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,10 @@ from typing import Mapping
 
 import numpy as np
 
-from .. import __version__
-from ..case import Case, epoch_ns
-from ..errors import ChutevizError
-from . import channels as chm
+from chuteviz import __version__
+from chuteviz.case import Case, epoch_ns
+from chuteviz.errors import OutputExistsError
+from chuteviz.telemetry import channels as chm
 
 
 def _encode(values: np.ndarray, numbers: list[int]) -> bytes:
@@ -39,7 +39,7 @@ def write_modes_mcap(path: str | Path, time_s: np.ndarray, columns: Mapping[str,
 
     path = Path(path)
     if path.exists() and not overwrite:
-        raise ChutevizError(f"{path} already exists; pass --force to overwrite it")
+        raise OutputExistsError(path)
     ch = chm.MODES
     missing = [f.column for f in ch.fields if f.column not in columns]
     if missing:
@@ -72,7 +72,7 @@ def write_modes_mcap(path: str | Path, time_s: np.ndarray, columns: Mapping[str,
 def read_modes_mcap(path: str | Path) -> dict[str, np.ndarray]:
     """The ``/chute/modes`` fields of a ``modes.mcap`` as arrays (``t_s`` and the fields),
     read and checked like a run log (:mod:`chuteviz.telemetry.reader`)."""
-    from .reader import McapError, _decode_custom, scan
+    from chuteviz.telemetry.reader import McapError, _decode_custom, scan
 
     s = scan(path)
     for chan in s.channels.values():

@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from ..case import case_from_dict
-from ..errors import ChutevizError
-from ..trajectory import OwnedColumns, SolverStats, Trajectory
-from . import _wire
-from . import channels as chm
+from chuteviz.case import case_from_dict
+from chuteviz.errors import ChutevizError
+from chuteviz.simulation.trajectory import OwnedColumns, SolverStats, Trajectory
+from chuteviz.telemetry import _wire
+from chuteviz.telemetry import channels as chm
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -238,18 +238,23 @@ def _check_schema(scan_: Scan, chan: _Chan) -> dict[str, tuple[int, int]]:
     schema = scan_.schemas.get(chan.schema_id)
     if schema is None:
         raise McapError(f"{scan_.path}: channel {chan.topic} has no schema")
-    if schema[0] != expected.schema_name:
-        if schema[0].startswith("chuteviz.") and schema[0].endswith("." + expected.message):
+    package, _, message = schema[0].rpartition(".")
+    if message != expected.message or package not in chm.READABLE_PACKAGES:
+        if package.startswith("chuteviz.") and message == expected.message:
             raise McapError(f"{scan_.path}: {chan.topic} uses schema '{schema[0]}'; this chuteviz "
-                            f"reads {chm.PACKAGE}; upgrade chuteviz to read it")
+                            f"reads {' and '.join(chm.READABLE_PACKAGES)}; upgrade chuteviz to "
+                            "read it")
         raise McapError(f"{scan_.path}: {chan.topic} has schema '{schema[0]}', expected "
                         f"'{expected.schema_name}'")
-    fields = _message_fields(schema, scan_.path)
+    wire = _message_fields(schema, scan_.path)
     double = 1  # FieldDescriptorProto.TYPE_DOUBLE
+    fields = {}
     for name in ["t_s"] + [f.name for f in expected.fields]:
-        if name not in fields or fields[name][1] != double:
+        on_wire = chm.wire_name(name, package)
+        if on_wire not in wire or wire[on_wire][1] != double:
             raise McapError(f"{scan_.path}: schema '{schema[0]}' of {chan.topic} has no double "
-                            f"field '{name}'; the file does not follow {chm.PACKAGE}")
+                            f"field '{on_wire}'; the file does not follow {package}")
+        fields[name] = wire[on_wire]
     return fields
 
 
@@ -385,7 +390,7 @@ def read_mcap(path: str | Path) -> Trajectory:
                 cols[col] = tf[f"{frame}.{comp}"][:n].copy()
     for comp, col in zip(("qx", "qy", "qz", "qw"), chm.TF_ROTATION):
         cols[col] = tf[f"canopy.{comp}"][:n].copy()
-    from ..trajectory import COLUMNS
+    from chuteviz.simulation.trajectory import COLUMNS
     ordered = OwnedColumns((c, cols[c]) for c in COLUMNS)
 
     meta = s.metadata

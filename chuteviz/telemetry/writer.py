@@ -22,12 +22,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .. import __version__
-from ..case import Case, epoch_ns
-from ..errors import ChutevizError
-from ..trajectory import COLUMNS, SampleBlock, Trajectory
-from . import _wire
-from . import channels as chm
+from chuteviz import __version__
+from chuteviz.case import Case, epoch_ns
+from chuteviz.errors import ChutevizError, OutputExistsError
+from chuteviz.simulation.trajectory import COLUMNS, SampleBlock, Trajectory
+from chuteviz.telemetry import _wire
+from chuteviz.telemetry import channels as chm
 
 MAGIC = b"\x89MCAP0\r\n"
 COMPRESSIONS = ("lz4", "zstd")
@@ -147,7 +147,7 @@ class McapWriter:
     # -- sink protocol -------------------------------------------------------------------
     def open(self, case: Case, info: Mapping[str, Any]) -> None:
         if self.path.exists() and not self.overwrite:
-            raise ChutevizError(f"{self.path} already exists; pass --force to overwrite it")
+            raise OutputExistsError(self.path)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._file = open(self.path, "wb")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import time
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,15 +11,29 @@ from typing import Sequence
 import numpy as np
 import rerun as rr
 
-from ..errors import ChutevizError
-from ..trajectory import Trajectory
-from . import headless
-from .blueprint import blueprint
-from .overlay import Reconstruction, load_reconstruction
-from .recording import (RUN_COLORS, TRAIL_S, RunStyle, axis_tip_offset, log_legend, log_overlay,
-                        log_modes, log_resonance_marks,
-                        log_phase_grids, log_run_samples, log_run_static, log_world_path,
-                        phase_limits, slug, unique_names, vertical_scale)
+from chuteviz.errors import ChutevizError, OutputExistsError
+from chuteviz.simulation.trajectory import Trajectory
+from chuteviz.viewer import headless
+from chuteviz.viewer.blueprint import blueprint
+from chuteviz.viewer.overlay import Reconstruction, load_reconstruction
+from chuteviz.viewer.recording import (
+    RUN_COLORS,
+    TRAIL_S,
+    RunStyle,
+    axis_tip_offset,
+    log_legend,
+    log_modes,
+    log_overlay,
+    log_phase_grids,
+    log_resonance_marks,
+    log_run_samples,
+    log_run_static,
+    log_world_path,
+    phase_limits,
+    slug,
+    unique_names,
+    vertical_scale,
+)
 
 APPLICATION_ID = "chuteviz"
 OVERLAY_COLORS = ((255, 255, 255), (255, 240, 120), (150, 255, 255))
@@ -28,7 +41,7 @@ OVERLAY_COLORS = ((255, 255, 255), (255, 240, 120), (150, 255, 255))
 
 def load_runs(paths: Sequence[str | Path]) -> list[Trajectory]:
     """Trajectories from MCAP logs, or from every ``*.mcap`` in a folder (a sweep's output)."""
-    from ..telemetry import read_mcap
+    from chuteviz.telemetry import read_mcap
 
     trajs = []
     for p in map(Path, paths):
@@ -71,7 +84,7 @@ class Scene:
 
 
 def _overlay_groups(recon: Reconstruction) -> list[str]:
-    from .recording import OVERLAY_SERIES
+    from chuteviz.viewer.recording import OVERLAY_SERIES
 
     return sorted({g for g, _, col, _, _ in OVERLAY_SERIES if col in recon.columns})
 
@@ -125,7 +138,7 @@ def write_rrd(sc: Scene, path: str | Path, *, overwrite: bool = True,
         sc = dataclasses.replace(sc, modes=tuple((names.get(k, k), v) for k, v in modes.items()))
     path = Path(path)
     if path.exists() and not overwrite:
-        raise ChutevizError(f"{path} already exists; pass --force to overwrite it")
+        raise OutputExistsError(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
     rec.save(str(path), default_blueprint=sc.blueprint())
@@ -148,10 +161,20 @@ def interesting_time(traj: Trajectory) -> float:
 
 @dataclass
 class ReplayResult:
+    """Where a replay went. ``stream`` is the open recording of a web viewer that is still
+    serving (``serve_web``): the caller keeps it alive as long as it likes, then ``close()``."""
+
     rrd: Path | None = None
     png: Path | None = None
     url: str | None = None
     message: str = ""
+    stream: rr.RecordingStream | None = None
+
+    def close(self) -> None:
+        """Stop serving (a no-op for the other kinds of replay)."""
+        if self.stream is not None:
+            self.stream.disconnect()
+            self.stream = None
 
 
 def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | Path] = (), *,
@@ -163,7 +186,7 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
     Where it goes:
 
     * ``connect``: to a running viewer at that URL (``rerun+http://host:port/proxy``);
-    * ``serve_web``: a web viewer on localhost (blocks until interrupted);
+    * ``serve_web``: a web viewer on localhost, serving until ``result.close()``;
     * ``output``: an .rrd file with the layout embedded;
     * ``screenshot``: a PNG of the whole layout, rendered headlessly (also writes the .rrd);
     * otherwise a native viewer is spawned if there is a display, else the .rrd is written
@@ -176,9 +199,9 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
     sc = scene(trajs, recons)
     result = ReplayResult()
     if output is not None and Path(output).exists() and not overwrite:
-        raise ChutevizError(f"{output} already exists; pass --force to overwrite it")
+        raise OutputExistsError(output)
     if screenshot is not None and Path(screenshot).exists() and not overwrite:
-        raise ChutevizError(f"{screenshot} already exists; pass --force to overwrite it")
+        raise OutputExistsError(screenshot)
 
     if connect or serve_web:
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
@@ -192,15 +215,10 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
         log_scene(rec, sc)
         rec.flush()
         if serve_web:
-            result.message = (f"serving the web viewer on http://127.0.0.1:9090 (data at {url}); "
-                              "press Ctrl-C to stop")
-            print(result.message, flush=True)
-            try:
-                while True:
-                    time.sleep(3600)
-            except KeyboardInterrupt:
-                pass
-        rec.disconnect()
+            result.message = f"serving the web viewer on http://127.0.0.1:9090 (data at {url})"
+            result.stream = rec
+        else:
+            rec.disconnect()
         return result
 
     first_input = Path(paths[0]) if paths else Path("recordings") / f"{sc.runs[0][0].name}.mcap"

@@ -6,7 +6,7 @@ from typing import Mapping, Sequence
 
 import rerun.blueprint as rrb
 
-from .recording import ALTITUDE, TIME, TRAIL_ALT_M, TRAIL_S
+from chuteviz.viewer.recording import ALTITUDE, TIME, TRAIL_ALT_M, TRAIL_S
 
 #: (group, title) of every time-series view; units in the titles.
 PLOTS = {

@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import ChutevizError
+from chuteviz.errors import ChutevizError
 
 
 def rerun_executable() -> str:

@@ -9,13 +9,23 @@ from typing import Any, Mapping
 import numpy as np
 import rerun as rr
 
-from ..case import Case
-from ..trajectory import SampleBlock, Trajectory
-from . import headless
-from .blueprint import blueprint
-from .recording import (RUN_COLORS, RunStyle, axis_tip_offset, log_legend,
-                        log_resonance_marks, log_phase_grids, log_run_samples,
-                        log_run_static, log_world_path, slug, vertical_scale)
+from chuteviz.case import Case
+from chuteviz.simulation.trajectory import SampleBlock, Trajectory
+from chuteviz.viewer import headless
+from chuteviz.viewer.blueprint import blueprint
+from chuteviz.viewer.recording import (
+    RUN_COLORS,
+    RunStyle,
+    axis_tip_offset,
+    log_legend,
+    log_phase_grids,
+    log_resonance_marks,
+    log_run_samples,
+    log_run_static,
+    log_world_path,
+    slug,
+    vertical_scale,
+)
 
 DEG = 180.0 / np.pi
 

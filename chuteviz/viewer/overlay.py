@@ -8,7 +8,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ..csvtable import read_numeric_csv
+from chuteviz.csvtable import read_numeric_csv
 
 REQUIRED = ("time_s", "altitude_m")
 OPTIONAL = ("airspeed_m_s", "total_angle_of_attack_deg", "pitch_deg", "yaw_deg",

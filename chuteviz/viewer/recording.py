@@ -29,16 +29,33 @@ from typing import Mapping, Sequence
 import numpy as np
 import rerun as rr
 
-from ..trajectory import Trajectory
-from . import geometry
-from .overlay import Reconstruction
+from chuteviz.analysis import metrics
+from chuteviz.physics.shedding import MARGIN_BANDS_PCT
+from chuteviz.simulation.trajectory import Trajectory
+from chuteviz.viewer import geometry
+from chuteviz.viewer.overlay import Reconstruction
 
 TIME = "sim_time"
 ALTITUDE = "altitude_m"
 DEG = 180.0 / np.pi
+BAND_COLORS = ((80, 150, 255), (255, 175, 40), (235, 60, 60))
+
+
+def _open_bands():
+    """(low, high, label, colour) of the seed's altitude bands (analysis.metrics.BANDS),
+    open-ended at the top and the bottom so that every sample gets a colour."""
+    out, last = [], len(metrics.BANDS) - 1
+    for i, (band, color) in enumerate(zip(metrics.BANDS, BAND_COLORS)):
+        lo = -np.inf if i == last else band.bottom_m
+        hi = np.inf if i == 0 else band.top_m
+        label = (f">{band.bottom_m / 1e3:.0f} km" if i == 0 else
+                 f"<{band.top_m / 1e3:.0f} km" if i == last else band.label)
+        out.append((lo, hi, label, color))
+    return tuple(out)
+
+
 #: Altitude bands of the seed's discussion (Section III): above 40 km, 40-10 km, below 10 km.
-BANDS = ((40000.0, np.inf, ">40 km", (80, 150, 255)), (10000.0, 40000.0, "40-10 km", (255, 175, 40)),
-         (-np.inf, 10000.0, "<10 km", (235, 60, 60)))
+BANDS = _open_bands()
 RUN_COLORS = ((235, 130, 40), (60, 150, 235), (80, 190, 90), (205, 80, 190), (170, 170, 170),
               (240, 220, 60))
 TRAIL_S = 60.0  # [s] coning-trace window on the time timeline
@@ -62,7 +79,7 @@ SERIES = (
     ("resonance", "pvs_frequency_hz", "pvs_frequency_hz", 1.0, "f_PVS"),
     ("margin", "frequency_margin_pct", "frequency_margin_pct", 1.0, "margin"),
 )
-MARGIN_BAND_PCT = 20.0  # the band marked on the margin plot (seed IV.D)
+MARGIN_BAND_PCT = MARGIN_BANDS_PCT[0]  # the band marked on the margin plot (seed IV.D)
 #: Reconstruction columns and the plot group and quantity they join.
 OVERLAY_SERIES = (
     ("altitude", "altitude_km", "altitude_m", 1e-3, "altitude"),
@@ -265,9 +282,8 @@ def log_world_path(rec: rr.RecordingStream, style: RunStyle, traj: Trajectory,
 def log_resonance_marks(rec: rr.RecordingStream, style: RunStyle, traj: Trajectory,
                         vscale: float) -> list[tuple[float, float]]:
     """The ±20 % band on the margin plot, the samples inside it, the band's segment of the
-    world path, and a text summary of the bands (20 % and 30 %). Returns the 20 % bands."""
-    from ..resonance import bands
-
+    world path, and a text summary of the bands (MARGIN_BANDS_PCT: 20 % and 30 %). Returns
+    the 20 % bands."""
     t, h, m = traj.time_s, traj.altitude_m, traj.frequency_margin_pct
     ends = [rr.TimeColumn(TIME, duration=[t[0], t[-1]]),
             rr.TimeColumn(ALTITUDE, sequence=[int(round(h[0])), int(round(h[-1]))])]
@@ -290,10 +306,10 @@ def log_resonance_marks(rec: rr.RecordingStream, style: RunStyle, traj: Trajecto
             rr.TimeColumn(TIME, duration=t[sel]),
             rr.TimeColumn(ALTITUDE, sequence=np.rint(h[sel]).astype(np.int64))],
             columns=rr.Scalars.columns(scalars=m[sel]))
-    found = {thr: bands(h, m, thr) for thr in (20.0, 30.0)}
+    found = {thr: metrics.resonance_bands(h, m, thr) for thr in MARGIN_BANDS_PCT}
     strips = []
     pts = np.column_stack([traj.cg_east_m, traj.cg_north_m, h / vscale])
-    for top, bot in found[20.0]:
+    for top, bot in found[MARGIN_BAND_PCT]:
         seg = np.flatnonzero((h <= top) & (h >= bot))
         if len(seg) > 1:
             strips.append(pts[seg[:: max(1, len(seg) // 500)]])
@@ -308,7 +324,7 @@ def log_resonance_marks(rec: rr.RecordingStream, style: RunStyle, traj: Trajecto
     rec.log(f"/resonance/{style.name}", rr.TextDocument("\n".join(text),
                                                          media_type=rr.MediaType.MARKDOWN),
             static=True)
-    return found[20.0]
+    return found[MARGIN_BAND_PCT]
 
 
 #: (quantity, column of stability.modes_along, colour, label) on the damping plot.

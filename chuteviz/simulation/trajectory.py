@@ -26,12 +26,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from . import metrics
-from .case import Case
-from .dynamics import OUTPUT_NAMES
+from chuteviz.analysis import metrics
+from chuteviz.case import Case
+from chuteviz.physics.outputs import OUTPUT_NAMES
 
 #: Every column of a simulated trajectory, in order. They are computed in the compiled
-#: integrator at output time (chuteviz.dynamics.OUTPUT_NAMES); units are in the names.
+#: integrator at output time (chuteviz.physics.outputs.OUTPUT_NAMES); units are in the names.
 #: ``quat_x/y/z/w`` is the display-frame -> ENU quaternion used by /tf and the viewer; the
 #: seed's body -> north-east-down quaternion (w, x, y, z) is (quat_w, quat_y, quat_x, -quat_z).
 COLUMNS = OUTPUT_NAMES
@@ -162,8 +162,9 @@ class Trajectory:
         """Descent time, impact speed, band maxima of alpha_tot and the settle altitude."""
         h = self.columns["altitude_m"]
         alpha_deg = np.degrees(self.columns["total_angle_of_attack_rad"])
-        bands = tuple((top, bot, metrics.band_maximum(h, alpha_deg, top, bot))
-                      for top, bot in metrics.BANDS_M)
+        bands = tuple((b.top_m, b.bottom_m,
+                       metrics.band_maximum(h, alpha_deg, b.top_m, b.bottom_m))
+                      for b in metrics.BANDS)
         return RunSummary(
             descent_time_s=float(self.columns["time_s"][-1]),
             impact_speed_m_s=float(self.columns["payload_speed_m_s"][-1]),

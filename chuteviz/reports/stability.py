@@ -3,50 +3,38 @@ and a recording (docs/stability.md)."""
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 
-from . import stability as st
-from ._plots import pyplot
-from .errors import ChutevizError
-from .metrics import BANDS_M
-from .trajectory import Trajectory
+from chuteviz.analysis import stability as st
+from chuteviz.analysis.metrics import BANDS
+from chuteviz.errors import OutputExistsError
+from chuteviz.physics import shedding
+from chuteviz.reports.figures import pyplot
+from chuteviz.reports.tables import write_columns
+from chuteviz.simulation.packing import resonance_inputs
+from chuteviz.simulation.trajectory import Trajectory
 
 #: Altitudes of the report's table [m].
 REPORT_ALTITUDES_M = (80000.0, 60000.0, 40000.0, 30000.0, 20000.0, 15000.0, 10000.0, 5000.0,
                       0.0)
 
 
-def _write_table(path: Path, cols: dict[str, np.ndarray]) -> Path:
-    names = list(cols)
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(names)
-        for row in zip(*(np.asarray(cols[n]) for n in names)):
-            w.writerow(["nan" if not np.isfinite(v) else repr(float(v)) for v in row])
-    return path
-
-
-def seed_frequency_hz(profile: st.ModeProfile) -> np.ndarray:
+def ivb_frequency_hz(profile: st.ModeProfile) -> np.ndarray:
     """The seed's IV.B f_n formula with the 5-DOF model's own mass properties, at each trim
     (density and steady-descent speed of the profile)."""
-    from . import resonance
-    from .resonance_analysis import inputs
-
-    ins = inputs(profile.case)
-    return resonance.natural_frequency(profile.density_kg_m3, profile.trim_speed_m_s,
-                                       *ins.five_dof_args)
+    return shedding.natural_frequency(profile.density_kg_m3, profile.trim_speed_m_s,
+                                      *resonance_inputs(profile.case).five_dof)
 
 
 def _band_summary(profile: st.ModeProfile) -> list[tuple[str, float, float, str]]:
     """(band label, least zeta, its altitude, which mode) per seed band."""
     out = []
     h = profile.altitude_m
-    for top, bot in BANDS_M:
-        sel = (h <= top) & (h >= bot)
+    for band in BANDS:
+        sel = band.contains(h)
         best = (math.inf, math.nan, "")
         for key, m in profile.modes.items():
             z = np.where(sel, m.damping_ratio, np.nan)
@@ -54,7 +42,7 @@ def _band_summary(profile: st.ModeProfile) -> list[tuple[str, float, float, str]
                 k = int(np.nanargmin(z))
                 if z[k] < best[0]:
                     best = (float(z[k]), float(h[k]), st.MODE_TITLES[key])
-        out.append((f"{top / 1e3:.0f}-{bot / 1e3:.0f} km", *best))
+        out.append((band.label, *best))
     return out
 
 
@@ -91,7 +79,7 @@ def verdict(profile: st.ModeProfile) -> list[str]:
     return lines
 
 
-def profile_figure(profile: st.ModeProfile, seed_fn: np.ndarray, out: Path) -> Path | None:
+def profile_figure(profile: st.ModeProfile, ivb_fn: np.ndarray, out: Path) -> Path | None:
     plt = pyplot()
     if plt is None:
         return None
@@ -107,7 +95,7 @@ def profile_figure(profile: st.ModeProfile, seed_fn: np.ndarray, out: Path) -> P
         axs[0].plot(m.damped_frequency_hz, h, ":", color=colors[key],
                     label=f"{st.MODE_TITLES[key]}, damped")
         axs[1].plot(m.damping_ratio, h, ls, color=colors[key], label=st.MODE_TITLES[key])
-    axs[0].plot(seed_fn, h, "k-.", lw=1,
+    axs[0].plot(ivb_fn, h, "k-.", lw=1,
                 label="seed IV.B f_n (5-DOF mass model)")
     axs[1].axvline(0.0, color="red", lw=1.2, label="ζ = 0")
     for key, m in profile.modes.items():
@@ -132,7 +120,7 @@ def profile_figure(profile: st.ModeProfile, seed_fn: np.ndarray, out: Path) -> P
     return path
 
 
-def _report_md(profile: st.ModeProfile, seed_fn: np.ndarray, traj: Trajectory | None,
+def _report_md(profile: st.ModeProfile, ivb_fn: np.ndarray, traj: Trajectory | None,
                sim_onset: float | None, files: dict[str, Path]) -> str:
     c = profile.case
     lines = [f"# Linear stability: {c.name}", "", c.description, "",
@@ -167,8 +155,8 @@ def _report_md(profile: st.ModeProfile, seed_fn: np.ndarray, traj: Trajectory | 
             f"{profile.apparent_mass_kg[i]:.0f} kg | {profile.cg_fraction[i]:.3f} | "
             f"{f(pp.natural_frequency_hz[i], '.4f')} Hz | {pp.damping_ratio[i]:.3f} | "
             f"{f(yp.natural_frequency_hz[i], '.4f')} Hz | {yp.damping_ratio[i]:.3f} | "
-            f"{f(tau, '.2f')} s | {f(seed_fn[i], '.4f')} Hz | "
-            f"{f(seed_fn[i] / yp.natural_frequency_hz[i], '.3f')} |")
+            f"{f(tau, '.2f')} s | {f(ivb_fn[i], '.4f')} Hz | "
+            f"{f(ivb_fn[i] / yp.natural_frequency_hz[i], '.3f')} |")
     lines += ["", "The seed's f_n treats the system as a compound pendulum pinned at its CG. "
               "In the 5-DOF model the CG is free: the canopy's side force also accelerates it "
               "sideways, which takes part of the restoring moment. Where the sideslip (drift) "
@@ -188,20 +176,20 @@ def write_profile_outputs(profile: st.ModeProfile, traj: Trajectory | None, out_
     damping plot) and modes.mcap (``/chute/modes``)."""
     out = Path(out_dir)
     if (out / "report.md").exists() and not overwrite:
-        raise ChutevizError(f"{out} already holds a report; pass --force to overwrite it")
+        raise OutputExistsError(out, "already holds a report")
     out.mkdir(parents=True, exist_ok=True)
     cols = profile.table()
-    seed_fn = seed_frequency_hz(profile)
-    cols["seed_natural_frequency_hz"] = seed_fn
-    files = {"modes": _write_table(out / "modes.csv", cols)}
-    fig = profile_figure(profile, seed_fn, out)
+    ivb_fn = ivb_frequency_hz(profile)
+    cols["ivb_natural_frequency_hz"] = ivb_fn
+    files = {"modes": write_columns(out / "modes.csv", cols)}
+    fig = profile_figure(profile, ivb_fn, out)
     if fig:
         files["figure"] = fig
     sim_onset = None
     if traj is not None:
-        from .studies.metrics import case_metrics
-        from .telemetry.modes import write_modes_mcap
-        from .viewer import app
+        from chuteviz.studies.case_metrics import case_metrics
+        from chuteviz.telemetry.modes import write_modes_mcap
+        from chuteviz.viewer import app
 
         sim_onset = case_metrics(traj)["onset_altitude_m"]
         along = st.modes_along(profile, traj.altitude_m)
@@ -216,7 +204,7 @@ def write_profile_outputs(profile: st.ModeProfile, traj: Trajectory | None, out_
             {"altitude_m": traj.altitude_m[sel], **{n: v[sel] for n, v in along.items()}},
             traj.case, termination=traj.termination, overwrite=True)
     files["report"] = out / "report.md"
-    files["report"].write_text(_report_md(profile, seed_fn, traj, sim_onset, files))
+    files["report"].write_text(_report_md(profile, ivb_fn, traj, sim_onset, files))
     return files
 
 
@@ -266,7 +254,7 @@ def write_map_outputs(smap: st.StabilityMap, out_dir, *, overwrite: bool = False
                       elapsed_s: float | None = None) -> dict[str, Path]:
     out = Path(out_dir)
     if (out / "map.csv").exists() and not overwrite:
-        raise ChutevizError(f"{out} already holds a map; pass --force to overwrite it")
+        raise OutputExistsError(out, "already holds a map")
     out.mkdir(parents=True, exist_ok=True)
     X, Y = np.meshgrid(smap.x.values, smap.y.values)
     cols = {smap.x.key: X.ravel(), smap.y.key: Y.ravel(),
@@ -275,7 +263,7 @@ def write_map_outputs(smap: st.StabilityMap, out_dir, *, overwrite: bool = False
             "unstable_below_m": smap.crossing_altitude_m.ravel()}
     for name, v in smap.band_minima.items():
         cols[f"min_damping_ratio_{name}"] = v.ravel()
-    files = {"map": _write_table(out / "map.csv", cols)}
+    files = {"map": write_columns(out / "map.csv", cols)}
     fig = map_figure(smap, out)
     if fig:
         files["figure"] = fig

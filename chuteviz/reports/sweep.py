@@ -1,23 +1,22 @@
 """A finished sweep's outputs: the results table, summary.md and figures (docs/sweeps.md).
 
 The table holds one row per case, sorted by case number, with its parameters, status, error,
-seed and every metric of :data:`~chuteviz.studies.metrics.METRICS`. It carries no timing, so
+seed and every metric of :data:`~chuteviz.studies.case_metrics.METRICS`. It carries no timing, so
 the same sweep gives the same bytes whatever the worker count or the order cases finished in.
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._plots import pyplot
-from .metrics import METRICS
-from .spec import SweepSpec
+from chuteviz.reports.figures import pyplot
+from chuteviz.reports.tables import cell, write_rows
+from chuteviz.studies.case_metrics import METRICS
+from chuteviz.studies.spec import SweepSpec
 
 #: The columns before the parameters and metrics.
 ID_COLUMNS = ("case", "status", "seed", "error")
@@ -29,14 +28,6 @@ _SUMMARY = ("settle_altitude_m", "steady_q_altitude_m", "onset_altitude_m", "cg_
 
 _MC_SUMMARY = ("max_alpha_40_10km_deg", "max_alpha_10_0km_deg", "onset_altitude_m",
                "impact_speed_m_s")
-
-
-def _cell(v: Any) -> str:
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else repr(v)
-    if isinstance(v, (list, dict)):
-        return json.dumps(v)
-    return str(v)
 
 
 def table(spec: SweepSpec, rows: list[dict]) -> tuple[list[str], list[list[Any]]]:
@@ -52,14 +43,6 @@ def table(spec: SweepSpec, rows: list[dict]) -> tuple[list[str], list[list[Any]]
     return header, body
 
 
-def write_csv(path: Path, header: list[str], body: list[list[Any]]) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(header)
-        for row in body:
-            w.writerow([_cell(v) for v in row])
-
-
 def write_parquet(path: Path, header: list[str], body: list[list[Any]]) -> bool:
     try:
         import pyarrow as pa
@@ -73,7 +56,7 @@ def write_parquet(path: Path, header: list[str], body: list[list[Any]]) -> bool:
             cols[name] = pa.array(vals, type=pa.int64() if name in ("case", "seed")
                                   else pa.float64())
         else:
-            cols[name] = pa.array([v if isinstance(v, str) else _cell(v) for v in vals],
+            cols[name] = pa.array([v if isinstance(v, str) else cell(v) for v in vals],
                                   type=pa.string())
     pq.write_table(pa.table(cols), path)
     return True
@@ -105,7 +88,7 @@ def _label(key_values: dict) -> str:
 def _groups(rows: list[dict], keys: list[str]) -> dict[tuple, list[dict]]:
     out: dict[tuple, list[dict]] = {}
     for r in rows:
-        out.setdefault(tuple(_cell(r["params"].get(k)) for k in keys), []).append(r)
+        out.setdefault(tuple(cell(r["params"].get(k)) for k in keys), []).append(r)
     return out
 
 
@@ -162,7 +145,7 @@ def summary_markdown(spec: SweepSpec, rows: list[dict], files: list[Path]) -> st
         head = ["case", *(k.split(".")[-1] for k in keys), "status", *_SUMMARY]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for r in rows[:500]:
-            cells = [str(r["case"]), *(_cell(r["params"].get(k, "")) for k in keys), r["status"],
+            cells = [str(r["case"]), *(cell(r["params"].get(k, "")) for k in keys), r["status"],
                      *(_fmt(float(r["metrics"].get(n, math.nan)), n) for n in _SUMMARY)]
             lines.append("| " + " | ".join(cells) + " |")
         if len(rows) > 500:
@@ -306,7 +289,7 @@ def write_outputs(spec: SweepSpec, rows: list[dict], out_dir: str | Path) -> dic
     out = Path(out_dir)
     header, body = table(spec, rows)
     files = {"csv": out / "results.csv"}
-    write_csv(files["csv"], header, body)
+    write_rows(files["csv"], header, body)
     if write_parquet(out / "results.parquet", header, body):
         files["parquet"] = out / "results.parquet"
     figs = grid_figures(spec, rows, out) + monte_carlo_figures(spec, rows, out)

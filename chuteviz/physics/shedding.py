@@ -23,18 +23,58 @@ channel (as it does with :mod:`chuteviz.mass`).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from .mass import cg_split, total_inertia
-from .metrics import runs
+from chuteviz.physics.mass import cg_split, total_inertia
+
+#: |f_PVS - f_n| / f_n thresholds [%] of the seed: 20 % bounds the altitudes where the drop
+#: test's swing grew (IV.D, Fig. 27); 30 % is the design-space margin (IV.E, Figs. 28-31).
+MARGIN_BANDS_PCT = (20.0, 30.0)
+
+
+class PendulumParameters(NamedTuple):
+    """The :func:`pendulum_ratio` arguments after density and speed, by name (a tuple, so
+    ``natural_frequency(rho, v, *params)`` works)."""
+
+    payload_mass_kg: float
+    payload_inertia_kg_m2: float
+    payload_drag_area_m2: float         # C_D A of the payload
+    canopy_mass_kg: float
+    canopy_inertia_kg_m2: float         # own inertia: IV.B eq. 3, or the case's
+    canopy_drag_area_m2: float          # C_d S0
+    apparent_mass_per_density_m3: float
+    trailing_distance_m: float
+    gravity_m_s2: float
+
+    @property
+    def system_mass_kg(self) -> float:
+        """m_p + m_c [kg]."""
+        return self.payload_mass_kg + self.canopy_mass_kg
+
+    @property
+    def drag_area_m2(self) -> float:
+        """Canopy plus payload drag area [m^2]."""
+        return self.payload_drag_area_m2 + self.canopy_drag_area_m2
 
 
 def steady_descent_velocity(density_kg_m3, total_mass_kg, total_drag_area_m2, gravity_m_s2):
-    """Seed IV.B eq. 1: vertical steady-descent speed [m/s], weight = drag."""
+    """Seed IV.B eq. 1: vertical steady-descent speed [m/s], weight = drag.
+
+    The apparent mass drops out (no acceleration); the drag area is C_D S of canopy plus
+    payload. Its dynamic pressure is :func:`steady_dynamic_pressure`.
+    """
     return np.sqrt(total_mass_kg * gravity_m_s2 / (0.5 * density_kg_m3 * total_drag_area_m2))
 
 
-def canopy_inertia_seed(canopy_mass_kg, drag_coefficient, diameter_m):
+def steady_dynamic_pressure(total_mass_kg, total_drag_area_m2, gravity_m_s2):
+    """Dynamic pressure of steady descent [Pa], where drag balances weight:
+    q = m g / (C_D S); the same balance as :func:`steady_descent_velocity`."""
+    return total_mass_kg * gravity_m_s2 / total_drag_area_m2
+
+
+def canopy_inertia_ivb(canopy_mass_kg, drag_coefficient, diameter_m):
     """Seed IV.B eq. 3, as printed: I_chute = (2/3) m_chute (C_d d0 / 2)^2 [kg m^2]."""
     return (2.0 / 3.0) * canopy_mass_kg * (drag_coefficient * 0.5 * diameter_m) ** 2
 
@@ -105,16 +145,6 @@ def critical_speed(density_kg_m3, strouhal, payload_mass_kg, payload_inertia_kg_
     den = 4.0 * np.pi**2 * i_sys * strouhal**2 / projected_diameter_m**2 - 0.5 * b * density_kg_m3
     v2 = a / den
     return np.sqrt(np.where((den > 0.0) & (v2 > 0.0), v2, np.nan))
-
-
-def bands(altitude_m, margin_pct, threshold_pct) -> list[tuple[float, float]]:
-    """Altitude ranges [(top, bottom), ...] where |margin| <= threshold, in flight order.
-
-    Contiguous runs of samples within the threshold; NaN margins count as outside.
-    """
-    h = np.asarray(altitude_m, dtype=float)
-    inside = np.abs(np.asarray(margin_pct, dtype=float)) <= threshold_pct
-    return [(float(np.max(h[a:b])), float(np.min(h[a:b]))) for a, b in zip(*runs(inside))]
 
 
 def strouhal_map(density_kg_m3, speed_m_s, args, projected_diameter_m):

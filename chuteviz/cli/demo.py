@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .case import load_case
-from .simulation import simulate
+from chuteviz.case import load_case
+from chuteviz.simulation import simulate
 
 DEMO_CASES = ("pitch-10", "coning-20", "coning-trim15")
 
@@ -16,10 +16,10 @@ def run_demo(recordings: str | Path = "recordings", viewer: bool = True) -> dict
 
     The demo's own outputs are regenerated on every run (they are overwritten).
     """
-    from . import telemetry
-    from .cli import format_summary
-    from .viewer import has_display, render, replay, vulkan_available
-    from .viewer.app import interesting_time
+    from chuteviz import telemetry
+    from chuteviz.cli.format import format_summary
+    from chuteviz.viewer import has_display, render, replay, vulkan_available
+    from chuteviz.viewer.app import interesting_time
 
     out = Path(recordings)
     out.mkdir(parents=True, exist_ok=True)

@@ -30,13 +30,18 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from .csvtable import read_numeric_csv
-from .errors import DataFileError
+from chuteviz.csvtable import read_numeric_csv
+from chuteviz.errors import DataFileError
 
 #: Resampling step of the evaluation grid [deg].
 GRID_STEP_DEG = 0.1
 
 PRESETS = ("dgb", "ringsail", "trim15")
+
+
+def reference_area_m2(nominal_diameter_m):
+    """Canopy reference area S0 = pi D0^2 / 4 [m^2], on which C_T, C_N and C_D are based."""
+    return np.pi * np.asarray(nominal_diameter_m, dtype=float) ** 2 / 4.0
 
 
 @dataclass(frozen=True)

@@ -20,8 +20,8 @@ from typing import Protocol
 
 import numpy as np
 
-from .csvtable import read_numeric_csv
-from .errors import AtmosphereRangeError, DataFileError
+from chuteviz.csvtable import read_numeric_csv
+from chuteviz.errors import AtmosphereRangeError, DataFileError
 
 
 @dataclass(frozen=True)

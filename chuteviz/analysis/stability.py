@@ -2,7 +2,7 @@
 
 The seed finds its instability modes by simulation only. White & Wolf, whose equations it
 uses, also linearised them. This module does that for chuteviz's own right-hand side
-(:func:`chuteviz.dynamics.rhs`, so both equation forms), at one altitude at a time:
+(:func:`chuteviz.physics.dynamics.rhs`, so both equation forms), at one altitude at a time:
 
 1. **Frozen density (quasi-steady).** The atmosphere is held at its value at the CG altitude
    h: density, speed of sound, viscosity. The descent then has true equilibria. The density
@@ -53,9 +53,19 @@ from typing import Mapping, Sequence
 import numpy as np
 from numba import njit
 
-from . import dynamics as dyn
-from .case import Case
-from .errors import ChutevizError
+from chuteviz.analysis.metrics import BANDS
+from chuteviz.case import Case, CaseError
+from chuteviz.errors import ChutevizError
+from chuteviz.physics import aero, shedding
+from chuteviz.physics import dynamics as dyn
+from chuteviz.simulation.packing import (
+    PackedCase,
+    aero_for,
+    atmosphere_for,
+    drag_area_m2,
+    gravity_for,
+    pack,
+)
 
 #: Reduced state: body velocity (u, v, w), rates (P, Q), small rotation (r_x, r_y).
 STATE = ("u_m_s", "v_m_s", "w_m_s", "P_rad_s", "Q_rad_s", "r_x_rad", "r_y_rad")
@@ -276,8 +286,6 @@ def damping_profile(jacs, ok, neutral_tol):
 
 def _trim_candidates(case: Case) -> list[tuple[float, bool]]:
     """(alpha_t [rad], statically stable) of every equilibrium searched, stable ones first."""
-    from .simulation import aero_for
-
     table = aero_for(case)
     cn = table.grid_c_n
     out = [(0.0, bool(cn[1] > cn[0]))]
@@ -285,19 +293,18 @@ def _trim_candidates(case: Case) -> list[tuple[float, bool]]:
     return sorted(out, key=lambda t: (not t[1], t[0]))
 
 
-def _speed_guess(case: Case, packed, altitudes_m, alpha_t) -> np.ndarray:
-    from .simulation import GRAVITY_M_S2, aero_for
-
+def _speed_guess(case: Case, packed: PackedCase, altitudes_m, alpha_t) -> np.ndarray:
+    """Steady-descent speed at each altitude (seed IV.B eq. 1) with the canopy's C_T at the
+    trim angle: the starting point of the trim's Newton iteration [m/s]."""
     table = aero_for(case)
-    ct = float(np.interp(math.degrees(alpha_t), np.arange(len(table.grid_c_t)) * 0.1,
-                         table.grid_c_t))
+    ct = float(np.interp(math.degrees(alpha_t),
+                         np.arange(len(table.grid_c_t)) * aero.GRID_STEP_DEG, table.grid_c_t))
     if not ct > 0:
         raise StabilityError(f"canopy.aero: C_T = {ct:g} at the trim angle "
                              f"{math.degrees(alpha_t):.1f} deg; no steady descent exists")
-    c, pl = case.canopy, case.payload
-    drag = ct * math.pi * c.diameter_m**2 / 4.0 + pl.drag_area_m2
     rho = np.array([float(_density_at(packed, h)) for h in altitudes_m])
-    return np.sqrt(2 * (pl.mass_kg + c.mass_kg) * GRAVITY_M_S2[case.planet] / (rho * drag))
+    return shedding.steady_descent_velocity(rho, case.payload.mass_kg + case.canopy.mass_kg,
+                                            drag_area_m2(case, ct), gravity_for(case))
 
 
 def _density_at(packed, h):
@@ -447,16 +454,12 @@ MODE_TITLES = {"pitch_pendulum": "pitch pendulum", "yaw_pendulum": "yaw pendulum
 
 def _neutral_tol(case: Case) -> float:
     """|lambda| below which an eigenvalue counts as neutral [1/s]: 1e-7 of g/L."""
-    from .simulation import GRAVITY_M_S2
-
-    return 1e-7 * GRAVITY_M_S2[case.planet] / case.canopy.trailing_distance_m
+    return 1e-7 * gravity_for(case) / case.canopy.trailing_distance_m
 
 
 def altitude_grid(case: Case, altitudes_m=None) -> np.ndarray:
     """The requested altitudes, checked against the atmosphere (one trailing distance above
     the ground at the bottom so the canopy and payload stay inside the table)."""
-    from .simulation import atmosphere_for
-
     h = DEFAULT_ALTITUDES_M if altitudes_m is None else np.asarray(altitudes_m, dtype=float)
     if h.ndim != 1 or h.size == 0:
         raise StabilityError("altitudes: give at least one altitude")
@@ -483,8 +486,6 @@ def modes(case: Case, altitudes_m=None, *, trim: int = 0) -> ModeProfile:
     StabilityError
         If no trim converges at any altitude (one line, naming the case and the trim).
     """
-    from .simulation import pack
-
     h = altitude_grid(case, altitudes_m)
     packed = pack(case)  # the compiled core passes no wind and zeroes the shedding force
     cands = _trim_candidates(case)
@@ -536,30 +537,6 @@ class MapAxis:
     values: np.ndarray
 
 
-def parse_axis(text: str) -> MapAxis:
-    """``KEY=START:STOP:N`` (N values, ends included) or ``KEY=v1,v2,...``."""
-    if "=" not in text:
-        raise StabilityError(f"--map {text!r}: expected KEY=START:STOP:N, e.g. "
-                             "payload.mass_kg=400:3000:41")
-    key, spec = text.split("=", 1)
-    key = key.strip()
-    try:
-        if ":" in spec:
-            a, b, n = spec.split(":")
-            n = int(n)
-            if n < 1:
-                raise ValueError
-            values = np.linspace(float(a), float(b), n)
-        else:
-            values = np.array([float(v) for v in spec.split(",") if v.strip()])
-    except ValueError:
-        raise StabilityError(f"--map {key}: {spec!r} is not START:STOP:N with numbers and "
-                             "N >= 1 (or a comma-separated list of numbers)") from None
-    if values.size == 0:
-        raise StabilityError(f"--map {key}: the range is empty")
-    return MapAxis(key, values)
-
-
 @dataclass(frozen=True, eq=False)
 class StabilityMap:
     """Minimum damping and zero-crossing altitude over a grid of two case keys."""
@@ -576,18 +553,15 @@ class StabilityMap:
 
 
 def _validate_key(case: Case, key: str, value: float) -> Case:
-    from .case import CaseError
-
     try:
         return case.with_overrides({key: float(value)})
     except CaseError as e:
-        raise StabilityError(f"--map {key}: {e.problem}") from None
+        raise StabilityError(f"map axis {key}: {e.problem}") from None
 
 
 def _map_cell(args):
-    case, overrides, h, band, tol = args
-    from .simulation import pack
-
+    """Least damping, largest growth rate and crossing altitude of one map cell."""
+    case, overrides, h, tol = args
     c = case.with_overrides(overrides)
     packed = pack(c)
     cands = _trim_candidates(c)
@@ -613,24 +587,22 @@ def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m=None,
                   band_m: tuple[float, float] | None = None, workers: int = 1) -> StabilityMap:
     """The minimum damping ratio in an altitude band and the altitude where an eigenvalue
     first crosses into the right half plane, over a grid of two numeric case keys."""
-    from .metrics import BANDS_M
-
     h = altitude_grid(case, altitudes_m)
     if x.key == y.key:
-        raise StabilityError(f"--map: the two axes are the same key ({x.key})")
+        raise StabilityError(f"map axes: the two axes are the same key ({x.key})")
     for ax in (x, y):
         if ax.key in ("equations", "planet", "atmosphere", "canopy.aero", "name"):
-            raise StabilityError(f"--map {ax.key}: not a numeric key")
+            raise StabilityError(f"map axis {ax.key}: not a numeric key")
         for v in (ax.values[0], ax.values[-1]):
             _validate_key(case, ax.key, v)
     top, bottom = band_m or (float(h.max()), float(h.min()))
     if not top > bottom:
-        raise StabilityError(f"--band: needs TOP > BOTTOM (got {top:g}, {bottom:g})")
+        raise StabilityError(f"band_m: needs top > bottom (got {top:g}, {bottom:g} m)")
     tol = _neutral_tol(case)
-    jobs = [(case, {x.key: float(xv), y.key: float(yv)}, h, (top, bottom), tol)
+    jobs = [(case, {x.key: float(xv), y.key: float(yv)}, h, tol)
             for yv in y.values for xv in x.values]
     if workers > 1:
-        from ._pool import process_pool
+        from chuteviz.simulation.pool import process_pool
 
         with process_pool(workers, functools.partial(_map_cell, jobs[0])) as pool:
             results = list(pool.map(_map_cell, jobs, chunksize=max(1, len(jobs) // (8 * workers))))
@@ -640,15 +612,15 @@ def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m=None,
     zmin = np.full((ny, nx), np.nan)
     zalt = np.full((ny, nx), np.nan)
     cross = np.full((ny, nx), np.nan)
-    bands = {f"{int(a / 1e3)}_{int(b / 1e3)}km": np.full((ny, nx), np.nan) for a, b in BANDS_M}
+    bands = {b.tag: np.full((ny, nx), np.nan) for b in BANDS}
     failed = 0
     for k, (zeta, sigma, crossing, ok) in enumerate(results):
         j, i = divmod(k, nx)
         failed += not ok
         zmin[j, i], zalt[j, i] = _band_min(h, zeta, top, bottom)
         cross[j, i] = crossing
-        for (a, b), name in zip(BANDS_M, bands):
-            bands[name][j, i] = _band_min(h, zeta, a, b)[0]
+        for b in BANDS:
+            bands[b.tag][j, i] = _band_min(h, zeta, b.top_m, b.bottom_m)[0]
     if failed == len(results):
         raise StabilityError(f"{case.name}: no trim found anywhere on the map")
     return StabilityMap(case, x, y, h, (top, bottom), zmin, zalt, cross,

@@ -6,9 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import metrics as m
-from ..resonance import bands
-from ..trajectory import Trajectory
+from chuteviz.analysis import metrics as m
+from chuteviz.physics.shedding import MARGIN_BANDS_PCT
+from chuteviz.simulation.packing import steady_descent_q_pa
+from chuteviz.simulation.trajectory import Trajectory
 
 
 @dataclass(frozen=True)
@@ -16,7 +17,7 @@ class MetricSettings:
     settle_threshold_deg_s: float = 0.1   # RSS rate under which the motion counts as settled
     onset_threshold_deg: float = 1.0      # alpha_tot that marks instability after settling
     settle_window_s: float = 30.0         # how long alpha_tot must stay below it first
-    resonance_band_pct: float = 20.0      # |margin| of the reported resonance band
+    resonance_band_pct: float = MARGIN_BANDS_PCT[0]  # |margin| of the reported resonance band
     steady_q_tolerance: float = 0.10      # |q / q_steady - 1| that counts as steady descent
     steady_q_hold_s: float = 60.0         # ... held for at least this long
 
@@ -43,16 +44,6 @@ METRICS = {
 }
 
 
-def steady_dynamic_pressure(case) -> float:
-    """Dynamic pressure of steady descent, where drag balances weight [Pa]:
-    q = (m_p + m_c) g / (C_T0 S_0 + (C_D S)_p). The apparent mass drops out (no acceleration)."""
-    from ..simulation import GRAVITY_M_S2, aero_for
-
-    c, p = case.canopy, case.payload
-    drag_area = aero_for(case).c_t0 * np.pi * c.diameter_m**2 / 4.0 + p.drag_area_m2
-    return (p.mass_kg + c.mass_kg) * GRAVITY_M_S2[case.planet] / drag_area
-
-
 def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) -> dict:
     """Every metric of :data:`METRICS` for one trajectory."""
     h, t = traj.altitude_m, traj.time_s
@@ -65,7 +56,7 @@ def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) 
                                                settings.settle_threshold_deg_s),
     }
     out["steady_q_altitude_m"] = m.steady_altitude(
-        h, t, traj.dynamic_pressure_pa / steady_dynamic_pressure(traj.case),
+        h, t, traj.dynamic_pressure_pa / steady_descent_q_pa(traj.case),
         settings.steady_q_tolerance, settings.steady_q_hold_s)
     onset, i = m.onset_altitude(h, alpha, t, settings.onset_threshold_deg,
                                 settings.settle_window_s)
@@ -74,11 +65,11 @@ def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) 
     length = traj.payload_to_cg_m + traj.canopy_to_cg_m
     tilt_e = (traj.canopy_east_m - traj.payload_east_m) / length
     tilt_n = (traj.canopy_north_m - traj.payload_north_m) / length
-    for (top, bot), tag in zip(m.BANDS_M, ("80_40km", "40_10km", "10_0km")):
-        sel = (h <= top) & (h >= bot)
-        out[f"max_alpha_{tag}_deg"] = m.band_maximum(h, alpha, top, bot)
-        out[f"coning_index_{tag}"] = m.coning_index(tilt_e[sel], tilt_n[sel])
-    found = bands(h, traj.frequency_margin_pct, settings.resonance_band_pct)
+    for band in m.BANDS:
+        sel = band.contains(h)
+        out[f"max_alpha_{band.tag}_deg"] = m.band_maximum(h, alpha, band.top_m, band.bottom_m)
+        out[f"coning_index_{band.tag}"] = m.coning_index(tilt_e[sel], tilt_n[sel])
+    found = m.resonance_bands(h, traj.frequency_margin_pct, settings.resonance_band_pct)
     out["resonance_top_m"] = found[0][0] if found else float("nan")
     out["resonance_bottom_m"] = found[0][1] if found else float("nan")
     return out

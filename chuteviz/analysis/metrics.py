@@ -7,11 +7,39 @@ descent), not necessarily monotonic.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-#: The seed's altitude bands (Section III: >40 km is not at steady state, 40-10 km damped,
-#: <10 km the low-altitude region) [m].
-BANDS_M = ((80000.0, 40000.0), (40000.0, 10000.0), (10000.0, 0.0))
+
+@dataclass(frozen=True)
+class AltitudeBand:
+    """A band of altitudes above ground [m], top first."""
+
+    top_m: float
+    bottom_m: float
+
+    @property
+    def tag(self) -> str:
+        """Its part of a metric name: ``"80_40km"``."""
+        return f"{self.top_m / 1e3:.0f}_{self.bottom_m / 1e3:.0f}km"
+
+    @property
+    def label(self) -> str:
+        """For people: ``"80-40 km"``."""
+        return f"{self.top_m / 1e3:.0f}-{self.bottom_m / 1e3:.0f} km"
+
+    def contains(self, altitude_m):
+        """True where bottom_m <= altitude <= top_m."""
+        h = np.asarray(altitude_m, dtype=float)
+        return (h <= self.top_m) & (h >= self.bottom_m)
+
+
+#: The seed's altitude bands (Section III: above 40 km is not at steady state, 40-10 km is
+#: damped, below 10 km is the low-altitude region). Every band table, metric name and plot
+#: colour of chuteviz comes from this one tuple.
+BANDS = (AltitudeBand(80000.0, 40000.0), AltitudeBand(40000.0, 10000.0),
+         AltitudeBand(10000.0, 0.0))
 
 
 def runs(mask) -> tuple[np.ndarray, np.ndarray]:
@@ -40,10 +68,20 @@ def settle_altitude(altitude_m, rss_rate, threshold) -> float:
 
 def band_maximum(altitude_m, values, top_m, bottom_m) -> float:
     """Largest value among samples with bottom_m <= altitude <= top_m (NaN if none)."""
-    h = np.asarray(altitude_m, dtype=float)
     v = np.asarray(values, dtype=float)
-    sel = (h <= top_m) & (h >= bottom_m)
+    sel = AltitudeBand(top_m, bottom_m).contains(altitude_m)
     return float(np.max(v[sel])) if np.any(sel) else float("nan")
+
+
+def resonance_bands(altitude_m, margin_pct, threshold_pct) -> list[tuple[float, float]]:
+    """Altitude ranges [(top, bottom), ...] where |margin| <= threshold, in flight order
+    (seed IV.D-E).
+
+    Contiguous runs of samples within the threshold; NaN margins count as outside.
+    """
+    h = np.asarray(altitude_m, dtype=float)
+    inside = np.abs(np.asarray(margin_pct, dtype=float)) <= threshold_pct
+    return [(float(np.max(h[a:b])), float(np.min(h[a:b]))) for a, b in zip(*runs(inside))]
 
 
 def onset_altitude(altitude_m, alpha_deg, time_s, threshold_deg, settle_window_s=30.0):

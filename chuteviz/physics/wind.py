@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .csvtable import read_numeric_csv
+from chuteviz.csvtable import read_numeric_csv
 
 
 @dataclass(frozen=True)

@@ -1,60 +1,21 @@
 """Command-line interface: parse, call the library, print.
 
 Every user error (a :class:`~chuteviz.errors.ChutevizError`) is printed as one line on
-stderr with exit code 2; nothing else here decides physics or formats files.
+stderr with exit code 2; nothing here decides physics or formats files.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
+import os
 import sys
+import time
 from typing import Sequence
 
-from . import __version__
-from .case import EQUATION_FORMS, load_case, preset_names
-from .errors import ChutevizError
-
-
-def _fmt_angle(v: float) -> str:
-    if math.isnan(v):
-        return "n/a (no samples)"
-    if abs(v) < 1e-3:
-        return "< 0.001 deg"
-    return f"{v:.3g} deg"
-
-
-def _fmt_duration(seconds: float) -> str:
-    m, s = divmod(seconds, 60.0)
-    return f"{seconds:.1f} s ({int(m)} min {s:04.1f} s)"
-
-
-def format_summary(traj) -> str:
-    """The run summary printed by ``chuteviz simulate``."""
-    s = traj.summary()
-    case = traj.case
-    lines = [f"{case.name} ({traj.equations} equations, {case.planet}, "
-             f"{len(traj)} samples at {case.solver.output_rate_hz:g} Hz)"]
-    if s.termination == "impact":
-        lines.append(f"  descent time            {_fmt_duration(s.descent_time_s)}")
-        lines.append(f"  impact speed            {s.impact_speed_m_s:.2f} m/s "
-                     f"(descent rate {s.impact_descent_rate_m_s:.2f} m/s)")
-    else:
-        lines.append(f"  DID NOT LAND within solver.max_time_s = {case.solver.max_time_s:g} s; "
-                     f"last altitude {traj.altitude_m[-1]:.0f} m")
-    for i, (top, bot, v) in enumerate(s.max_alpha_by_band_deg):
-        label = "  max total AoA" if i == 0 else "               "
-        lines.append(f"{label} {top / 1e3:2.0f}-{bot / 1e3:<2.0f} km  {_fmt_angle(v)}")
-    if math.isnan(s.settle_altitude_m):
-        settle = f"never: still above {s.settle_threshold_deg_s:g} deg/s at the end"
-    else:
-        settle = f"below {s.settle_altitude_m / 1e3:.2f} km"
-    lines.append(f"  rates < {s.settle_threshold_deg_s:g} deg/s      {settle}")
-    st = traj.solver
-    if st is not None:
-        lines.append(f"  solver                  {st.steps} steps ({st.rejected_steps} rejected), "
-                     f"{st.rhs_evaluations} RHS evaluations, {st.wall_time_s:.2f} s")
-    return "\n".join(lines)
+from chuteviz import __version__
+from chuteviz.case import EQUATION_FORMS, load_case, preset_names
+from chuteviz.cli.format import ProgressPrinter, format_summary
+from chuteviz.errors import ChutevizError, OutputExistsError
 
 
 def cmd_cases(args) -> int:
@@ -69,19 +30,19 @@ def cmd_cases(args) -> int:
 def cmd_simulate(args) -> int:
     from pathlib import Path
 
-    from .simulation import simulate
+    from chuteviz.simulation import simulate
 
     case = load_case(args.case, overrides=args.set, equations=args.equations)
     sinks = []
     if args.live or args.connect:
-        from .viewer import RerunLiveSink, has_display
+        from chuteviz.viewer import RerunLiveSink, has_display
 
         if args.live and not args.connect and not has_display():
             raise ChutevizError("--live needs a display to open the viewer; use --connect URL "
                                 "to send to a running viewer, or -o FILE.mcap and view it later")
         sinks.append(RerunLiveSink(connect=args.connect))
     if args.output:
-        from .telemetry import McapWriter
+        from chuteviz.telemetry import McapWriter
 
         extra = {}
         if Path(args.case).is_file():
@@ -96,18 +57,26 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_view(args) -> int:
-    from .viewer import replay
+    from chuteviz.viewer import replay
 
     result = replay(args.files, args.overlay, output=args.output, screenshot=args.screenshot,
                     connect=args.connect, serve_web=args.serve_web, overwrite=args.force,
                     at_time_s=args.at)
-    if result.message and not args.serve_web:
-        print(result.message)
+    if result.message:
+        print(result.message + ("; press Ctrl-C to stop" if args.serve_web else ""), flush=True)
+    if args.serve_web:
+        try:
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            result.close()
     return 0
 
 
 def cmd_demo(args) -> int:
-    from .demo import run_demo
+    from chuteviz.cli.demo import run_demo
 
     run_demo(args.recordings, viewer=not args.no_viewer)
     return 0
@@ -116,17 +85,23 @@ def cmd_demo(args) -> int:
 def cmd_resonance(args) -> int:
     from pathlib import Path
 
-    from . import resonance_analysis as ra
-    from .simulation import simulate
+    from chuteviz.analysis import resonance as ra
+    from chuteviz.reports.resonance import write_outputs
+    from chuteviz.simulation import simulate
 
     if Path(args.source).suffix.lower() == ".mcap":
-        from .telemetry import read_mcap
+        from chuteviz.telemetry import read_mcap
 
         traj = read_mcap(args.source)
         if args.set or args.equations:
             raise ChutevizError("--set and --equations apply to cases, not to a recorded log")
     else:
         traj = simulate(load_case(args.source, overrides=args.set, equations=args.equations))
+    if args.strouhal is not None and not args.strouhal > 0:
+        raise ChutevizError(f"--strouhal: must be > 0 (got {args.strouhal:g})")
+    if args.band and any(not b > 0 for b in args.band):
+        raise ChutevizError(f"--band: thresholds must be > 0 % (got "
+                            f"{', '.join(f'{b:g}' for b in args.band)})")
     report = ra.analyse(traj, strouhal=args.strouhal,
                         thresholds_pct=args.band or None, source=args.source)
     print(f"{traj.case.name}: vortex-shedding resonance, St = {report.inputs.strouhal:g}, "
@@ -134,26 +109,26 @@ def cmd_resonance(args) -> int:
     for line in report.verdict():
         print(f"  {line}")
     if args.output:
-        files = ra.write_outputs(report, traj, args.output, overwrite=args.force)
+        files = write_outputs(report, traj, args.output, overwrite=args.force)
         print(f"  wrote {len(files)} files to {args.output} (report.md, CSV tables, figures, "
               "resonance.rrd)")
     return 0
 
 
 def cmd_sweep(args) -> int:
-    import os
-
-    from .studies import load_sweep, run_sweep
+    from chuteviz.simulation.pool import available_cpus
+    from chuteviz.studies import load_sweep, run_sweep
 
     spec = load_sweep(args.file, args.set)
     if args.workers is not None and args.workers < 1:
         raise ChutevizError(f"--workers: must be at least 1 (got {args.workers})")
-    workers = args.workers or len(os.sched_getaffinity(0))
+    workers = args.workers or available_cpus()
     where = f"Dask scheduler {args.dask}" if args.dask else f"{workers} local worker(s)"
     print(f"{spec.name}: {spec.n_cases} cases on {where} -> {args.output}", flush=True)
     try:
         res = run_sweep(spec, args.output, workers=workers, dask=args.dask,
-                        save_mcap=True if args.save_mcap else None, force=args.force)
+                        save_mcap=True if args.save_mcap else None, force=args.force,
+                        progress=ProgressPrinter())
     except KeyboardInterrupt:
         print(f"chuteviz: interrupted; finished cases are kept in {args.output}; run the same "
               "command again to resume", file=sys.stderr)
@@ -171,35 +146,18 @@ def cmd_sweep(args) -> int:
     return 0
 
 
-def _km_range(text: str, flag: str, n_default: int | None = None):
-    import numpy as np
-
-    try:
-        parts = [float(v) for v in text.split(":")]
-    except ValueError:
-        raise ChutevizError(f"{flag}: {text!r} must be numbers separated by ':'") from None
-    if n_default is None:
-        if len(parts) != 2:
-            raise ChutevizError(f"{flag}: expected TOP:BOTTOM in km, e.g. 10:0")
-        return parts[0] * 1e3, parts[1] * 1e3
-    if len(parts) != 3 or parts[2] < 2 or parts[2] != int(parts[2]):
-        raise ChutevizError(f"{flag}: expected START:STOP:N in km with N >= 2, e.g. 0:80:161")
-    return np.linspace(parts[0] * 1e3, parts[1] * 1e3, int(parts[2]))
-
-
 def cmd_stability(args) -> int:
-    import time
-
     import numpy as np
 
-    from . import stability as st
-    from . import stability_analysis as sa
+    from chuteviz.analysis import stability as st
+    from chuteviz.cli.args import km_band, km_grid, map_axis
+    from chuteviz.reports import stability as sa
 
     case = load_case(args.case, overrides=args.set, equations=args.equations)
-    altitudes = _km_range(args.altitudes_km, "--altitudes-km", 161) if args.altitudes_km else None
+    altitudes = km_grid(args.altitudes_km, "--altitudes-km") if args.altitudes_km else None
     if args.map:
-        x, y = (st.parse_axis(a) for a in args.map)
-        band = _km_range(args.band_km, "--band-km") if args.band_km else None
+        x, y = (map_axis(a) for a in args.map)
+        band = km_band(args.band_km, "--band-km") if args.band_km else None
         t0 = time.perf_counter()
         smap = st.stability_map(case, x, y, altitudes, band, workers=args.workers or 1)
         wall = time.perf_counter() - t0
@@ -220,7 +178,7 @@ def cmd_stability(args) -> int:
     for line in sa.verdict(profile):
         print(f"  {line}")
     if args.output:
-        from .simulation import simulate
+        from chuteviz.simulation import simulate
 
         traj = simulate(case)
         files = sa.write_profile_outputs(profile, traj, args.output, overwrite=args.force)
@@ -229,14 +187,14 @@ def cmd_stability(args) -> int:
 
 
 def cmd_info(args) -> int:
-    from .telemetry import info
+    from chuteviz.telemetry import info
 
     print(info(args.file).format())
     return 0
 
 
 def cmd_export(args) -> int:
-    from .telemetry import export, info
+    from chuteviz.telemetry import export, info
 
     out = export(args.file, args.output, overwrite=args.force)
     log = info(args.file)
@@ -373,6 +331,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return args.func(args)
+    except OutputExistsError as e:
+        print(f"chuteviz: error: {e}; pass --force to {e.force_action}", file=sys.stderr)
+        return 2
     except ChutevizError as e:
         print(f"chuteviz: error: {e}", file=sys.stderr)
         return 2
@@ -380,8 +341,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("chuteviz: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # output piped into e.g. head, which has exited
-        import os
-
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
 

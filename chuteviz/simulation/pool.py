@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing
+import os
 import sys
 import threading
 from concurrent.futures import ProcessPoolExecutor
@@ -22,3 +23,11 @@ def process_pool(workers: int, warm_up: Callable[[], object]) -> ProcessPoolExec
     ctx = multiprocessing.get_context("fork" if fork else "spawn")
     return ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
                                initializer=None if fork else warm_up)
+
+
+def available_cpus() -> int:
+    """CPUs this process may run on: its affinity where the OS has one (Linux), else the
+    machine's count (macOS and Windows have no ``os.sched_getaffinity``)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1

@@ -21,33 +21,84 @@ towards payload; world axes north-east-down with origin on the ground below rele
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
-from . import mass as _mass
-from . import resonance as _res
+from chuteviz.physics import mass as _mass
+from chuteviz.physics import shedding as _res
+from chuteviz.physics.outputs import AUX_NAMES, OUTPUT_NAMES
 
 NY = 13
 
-# parameter vector layout -------------------------------------------------------------------
-P_MP, P_MC, P_IP, P_IC, P_L, P_S, P_D0, P_APP, P_G, P_CDA, P_PUBLISHED, P_ELEV = range(12)
-P_ATM_H0, P_ATM_DH, P_AERO_DA, P_GUST_FA = 12, 13, 14, 15
-# resonance (seed IV): Strouhal, projected diameter, shedding force coefficient, its azimuth
-# at t = 0 and rotation rate, f_n model (0 seed IV.B, 1 5-DOF), the seed's half-sphere m_A/rho,
-# chute C_d and canopy inertia (eq. 3), and the canopy table's C_T(0)
-(P_ST, P_DP, P_SHED_C, P_SHED_AZ0, P_SHED_RATE, P_FN_MODEL, P_APP_HS, P_CD_SEED, P_IC_SEED,
- P_CT0) = range(16, 26)
-NP = 26
+class KernelParams(NamedTuple):
+    """The parameter vector ``p`` of the compiled functions, by name and in order.
 
-# derived quantities written by the right-hand side ------------------------------------------
-(A_H_CG, A_H_CANOPY, A_H_PAYLOAD, A_RHO, A_SOUND, A_MU, A_TEMP, A_AIRSPEED, A_ALPHA, A_QDYN,
- A_MACH, A_RE, A_MAPP, A_LP, A_LC, A_ITOT, A_WIND_E, A_WIND_N) = range(18)
-NAUX = 18
-AUX_NAMES = ("altitude_m", "canopy_altitude_m", "payload_altitude_m", "density_kg_m3",
-             "speed_of_sound_m_s", "viscosity_pa_s", "temperature_k", "airspeed_m_s",
-             "total_angle_of_attack_rad", "dynamic_pressure_pa", "mach", "reynolds",
-             "apparent_mass_kg", "payload_to_cg_m", "canopy_to_cg_m", "total_inertia_kg_m2",
-             "wind_east_m_s", "wind_north_m_s")
+    :func:`chuteviz.simulation.packing.pack` fills it from a case; ``np.array(params)`` is
+    the vector the kernel reads through the ``P_*`` slot indexes below.
+    """
+
+    payload_mass_kg: float
+    canopy_mass_kg: float
+    payload_inertia_kg_m2: float
+    canopy_inertia_kg_m2: float
+    trailing_distance_m: float
+    reference_area_m2: float                 # S0 = pi D0^2 / 4
+    nominal_diameter_m: float                # D0
+    apparent_mass_per_density_m3: float      # m_app / rho of the case's model
+    gravity_m_s2: float
+    payload_drag_area_m2: float
+    as_published: float                      # 1: the seed's printed Q gravity moment
+    ground_elevation_m: float
+    atmosphere_base_m: float                 # altitude of the atmosphere table's first row
+    atmosphere_step_m: float
+    aero_step_rad: float                     # alpha step of the canopy table
+    gust_fluid_acceleration: float           # 1: m_app dw/dt force of gusts
+    # resonance (seed Section IV)
+    strouhal: float
+    projected_diameter_m: float              # d_p
+    shedding_force_coefficient: float
+    shedding_azimuth_rad: float              # at t = 0
+    shedding_rate_rad_s: float
+    natural_frequency_5dof: float            # 1: the margin uses f_n (5dof), 0: f_n (IV.B)
+    ivb_apparent_mass_per_density_m3: float  # the seed's half-sphere m_A / rho (IV.B eq. 2)
+    ivb_canopy_drag_coefficient: float       # chute C_d of IV.B eqs. 3 and 5
+    ivb_canopy_inertia_kg_m2: float          # IV.B eq. 3
+    c_t0: float                              # the canopy table's C_T(0)
+
+
+_slot = KernelParams._fields.index
+P_MP, P_MC = _slot("payload_mass_kg"), _slot("canopy_mass_kg")
+P_IP, P_IC = _slot("payload_inertia_kg_m2"), _slot("canopy_inertia_kg_m2")
+P_L, P_S, P_D0 = _slot("trailing_distance_m"), _slot("reference_area_m2"), \
+    _slot("nominal_diameter_m")
+P_APP, P_G = _slot("apparent_mass_per_density_m3"), _slot("gravity_m_s2")
+P_CDA, P_PUBLISHED = _slot("payload_drag_area_m2"), _slot("as_published")
+P_ELEV = _slot("ground_elevation_m")
+P_ATM_H0, P_ATM_DH = _slot("atmosphere_base_m"), _slot("atmosphere_step_m")
+P_AERO_DA, P_GUST_FA = _slot("aero_step_rad"), _slot("gust_fluid_acceleration")
+P_ST, P_DP = _slot("strouhal"), _slot("projected_diameter_m")
+P_SHED_C = _slot("shedding_force_coefficient")
+P_SHED_AZ0, P_SHED_RATE = _slot("shedding_azimuth_rad"), _slot("shedding_rate_rad_s")
+P_FN_MODEL = _slot("natural_frequency_5dof")
+P_APP_HS = _slot("ivb_apparent_mass_per_density_m3")
+P_CD_IVB, P_IC_IVB = _slot("ivb_canopy_drag_coefficient"), _slot("ivb_canopy_inertia_kg_m2")
+P_CT0 = _slot("c_t0")
+NP = len(KernelParams._fields)
+
+# derived quantities written by the right-hand side (outputs.AUX_NAMES order) -------------
+_aux = AUX_NAMES.index
+A_H_CG, A_H_CANOPY, A_H_PAYLOAD = _aux("altitude_m"), _aux("canopy_altitude_m"), \
+    _aux("payload_altitude_m")
+A_RHO, A_SOUND, A_MU, A_TEMP = _aux("density_kg_m3"), _aux("speed_of_sound_m_s"), \
+    _aux("viscosity_pa_s"), _aux("temperature_k")
+A_AIRSPEED, A_ALPHA = _aux("airspeed_m_s"), _aux("total_angle_of_attack_rad")
+A_QDYN, A_MACH, A_RE = _aux("dynamic_pressure_pa"), _aux("mach"), _aux("reynolds")
+A_MAPP, A_LP, A_LC = _aux("apparent_mass_kg"), _aux("payload_to_cg_m"), _aux("canopy_to_cg_m")
+A_ITOT = _aux("total_inertia_kg_m2")
+A_WIND_E, A_WIND_N = _aux("wind_east_m_s"), _aux("wind_north_m_s")
+NAUX = len(AUX_NAMES)
 
 # out-of-range diagnostics (``diag`` array written by the integrator) --------------------------
 D_CODE, D_VALUE = 0, 1
@@ -342,7 +393,9 @@ _P = np.array([
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 
 # stats layout
-ST_STEPS, ST_REJECTED, ST_RHS = 0, 1, 2
+STATS_NAMES = ("steps", "rejected_steps", "rhs_evaluations")
+ST_STEPS, ST_REJECTED = STATS_NAMES.index("steps"), STATS_NAMES.index("rejected_steps")
+ST_RHS = STATS_NAMES.index("rhs_evaluations")
 
 
 @njit(cache=True, error_model="numpy")
@@ -365,32 +418,33 @@ def _normalise_quaternion(y):
     return n
 
 
-#: Output columns written for every sample, in order (see chuteviz.trajectory for meanings).
-OUTPUT_NAMES = (
-    "time_s",
-    # state (the attitude is in quat_*, positions in cg_*/altitude_m)
-    "u_m_s", "v_m_s", "w_m_s", "yaw_rate_rad_s", "pitch_rate_rad_s", "shedding_phase_rad",
-) + AUX_NAMES + (
-    # geometry and kinematics derived at output time
-    "cg_east_m", "cg_north_m",
-    "canopy_east_m", "canopy_north_m",
-    "payload_east_m", "payload_north_m",
-    "velocity_east_m_s", "velocity_north_m_s", "velocity_up_m_s", "descent_rate_m_s",
-    "rss_rate_rad_s", "pitch_rad", "yaw_rad", "heading_rad", "tilt_rad", "cg_fraction",
-    "quat_x", "quat_y", "quat_z", "quat_w", "payload_speed_m_s",
-    # vortex-shedding resonance along the trajectory (seed IV.B, at the actual airspeed)
-    "natural_frequency_seed_hz", "natural_frequency_5dof_hz", "natural_frequency_hz",
-    "pvs_frequency_hz", "frequency_margin_pct", "strouhal",
-)
+# output slots (outputs.OUTPUT_NAMES order) ------------------------------------------------
 NOUT = len(OUTPUT_NAMES)
-_O_AUX = 7
-_O_DERIVED = _O_AUX + NAUX
-_O_RESONANCE = OUTPUT_NAMES.index("natural_frequency_seed_hz")
+_out = OUTPUT_NAMES.index
+O_TIME, O_U, O_SHED_PHASE = _out("time_s"), _out("u_m_s"), _out("shedding_phase_rad")
+O_AUX = _out(AUX_NAMES[0])  # the aux block is copied whole
+O_CG_E, O_CG_N = _out("cg_east_m"), _out("cg_north_m")
+O_CANOPY_E, O_CANOPY_N = _out("canopy_east_m"), _out("canopy_north_m")
+O_PAYLOAD_E, O_PAYLOAD_N = _out("payload_east_m"), _out("payload_north_m")
+O_VEL_E, O_VEL_N, O_VEL_U = _out("velocity_east_m_s"), _out("velocity_north_m_s"), \
+    _out("velocity_up_m_s")
+O_DESCENT, O_RSS = _out("descent_rate_m_s"), _out("rss_rate_rad_s")
+O_PITCH, O_YAW, O_HEADING = _out("pitch_rad"), _out("yaw_rad"), _out("heading_rad")
+O_TILT, O_CG_FRACTION = _out("tilt_rad"), _out("cg_fraction")
+O_QX, O_QY, O_QZ, O_QW = _out("quat_x"), _out("quat_y"), _out("quat_z"), _out("quat_w")
+O_PAYLOAD_SPEED = _out("payload_speed_m_s")
+O_FN_IVB, O_FN_5DOF, O_FN = _out("natural_frequency_ivb_hz"), \
+    _out("natural_frequency_5dof_hz"), _out("natural_frequency_hz")
+O_FPVS, O_MARGIN, O_ST = _out("pvs_frequency_hz"), _out("frequency_margin_pct"), \
+    _out("strouhal")
+assert OUTPUT_NAMES[O_AUX:O_AUX + NAUX] == AUX_NAMES
+assert OUTPUT_NAMES[O_U:O_U + 5] == ("u_m_s", "v_m_s", "w_m_s", "yaw_rate_rad_s",
+                                     "pitch_rate_rad_s")
 
 
 @njit(cache=True, error_model="numpy")
 def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
-    """Write one output sample into the row ``o`` (``OUTPUT_NAMES`` order).
+    """Write one output sample into the row ``o`` (``OUTPUT_NAMES`` order, by ``O_*`` slot).
 
     ``ys``, ``scratch_dy`` and ``aux`` are work arrays; nothing is allocated.
     """
@@ -400,12 +454,12 @@ def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
         ys[j] = y[j]
     ys[8], ys[9], ys[10], ys[11] = w, x, yy, z
     rhs(t, ys, p, atm, aero, wind, gusts, gust_t0, scratch_dy, aux)
-    o[0] = t
-    for j in range(5):
-        o[1 + j] = ys[3 + j]
-    o[6] = ys[12]
+    o[O_TIME] = t
+    for j in range(5):  # u, v, w, P, Q
+        o[O_U + j] = ys[3 + j]
+    o[O_SHED_PHASE] = ys[12]
     for j in range(NAUX):
-        o[_O_AUX + j] = aux[j]
+        o[O_AUX + j] = aux[j]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation(w, x, yy, z)
     l_p, l_c = aux[A_LP], aux[A_LC]
     e, n = ys[1], ys[0]
@@ -413,47 +467,45 @@ def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
     vn = r00 * u + r01 * v + r02 * ww
     ve = r10 * u + r11 * v + r12 * ww
     vd = r20 * u + r21 * v + r22 * ww
-    k = _O_DERIVED
-    o[k + 0] = e
-    o[k + 1] = n
-    o[k + 2] = e - l_c * r12          # canopy = CG + R (0, 0, -L_c), NED -> ENU
-    o[k + 3] = n - l_c * r02
-    o[k + 4] = e + l_p * r12          # payload = CG + R (0, 0, L_p)
-    o[k + 5] = n + l_p * r02
-    o[k + 6] = ve
-    o[k + 7] = vn
-    o[k + 8] = -vd
-    o[k + 9] = vd
-    o[k + 10] = np.sqrt(pp * pp + qq * qq)
-    o[k + 11] = np.arcsin(min(1.0, max(-1.0, -r20)))   # theta (3-2-1 sequence)
-    o[k + 12] = np.arctan2(r21, r22)                    # phi
-    o[k + 13] = np.arctan2(r10, r00)                    # psi
-    o[k + 14] = np.arccos(min(1.0, max(-1.0, r22)))    # tilt of the axis from vertical
-    o[k + 15] = l_c / (l_p + l_c)
+    o[O_CG_E] = e
+    o[O_CG_N] = n
+    o[O_CANOPY_E] = e - l_c * r12          # canopy = CG + R (0, 0, -L_c), NED -> ENU
+    o[O_CANOPY_N] = n - l_c * r02
+    o[O_PAYLOAD_E] = e + l_p * r12         # payload = CG + R (0, 0, L_p)
+    o[O_PAYLOAD_N] = n + l_p * r02
+    o[O_VEL_E] = ve
+    o[O_VEL_N] = vn
+    o[O_VEL_U] = -vd
+    o[O_DESCENT] = vd
+    o[O_RSS] = np.sqrt(pp * pp + qq * qq)
+    o[O_PITCH] = np.arcsin(min(1.0, max(-1.0, -r20)))   # theta (3-2-1 sequence)
+    o[O_YAW] = np.arctan2(r21, r22)                      # phi
+    o[O_HEADING] = np.arctan2(r10, r00)                  # psi
+    o[O_TILT] = np.arccos(min(1.0, max(-1.0, r22)))     # tilt of the axis from vertical
+    o[O_CG_FRACTION] = l_c / (l_p + l_c)
     # display quaternion (x, y, z, w): the NED/body -> ENU/display map is the proper rotation
     # (x, y, z) -> (y, x, -z), so conjugating by it permutes the vector part
-    o[k + 16] = yy
-    o[k + 17] = x
-    o[k + 18] = -z
-    o[k + 19] = w
+    o[O_QX] = yy
+    o[O_QY] = x
+    o[O_QZ] = -z
+    o[O_QW] = w
     # payload inertial speed: |v + omega x r_p|, r_p = (0, 0, L_p)
-    o[k + 20] = np.sqrt((u + qq * l_p) ** 2 + (v - pp * l_p) ** 2 + ww * ww)
+    o[O_PAYLOAD_SPEED] = np.sqrt((u + qq * l_p) ** 2 + (v - pp * l_p) ** 2 + ww * ww)
     # resonance: f_n by the seed's IV.B chain and by the 5-DOF model's own mass properties,
     # both at the canopy's density and airspeed; f_PVS; the margin on the chosen f_n
     rho, vc, g = aux[A_RHO], aux[A_AIRSPEED], p[P_G]
-    fn_seed = _natural_frequency(rho, vc, p[P_MP], p[P_IP], p[P_CDA], p[P_MC], p[P_IC_SEED],
-                                 p[P_CD_SEED] * p[P_S], p[P_APP_HS], p[P_L], g)
+    fn_ivb = _natural_frequency(rho, vc, p[P_MP], p[P_IP], p[P_CDA], p[P_MC], p[P_IC_IVB],
+                                p[P_CD_IVB] * p[P_S], p[P_APP_HS], p[P_L], g)
     fn_5dof = _natural_frequency(rho, vc, p[P_MP], p[P_IP], p[P_CDA], p[P_MC], p[P_IC],
                                  p[P_CT0] * p[P_S], p[P_APP], p[P_L], g)
-    fn = fn_5dof if p[P_FN_MODEL] != 0.0 else fn_seed
+    fn = fn_5dof if p[P_FN_MODEL] != 0.0 else fn_ivb
     fpvs = p[P_ST] * vc / p[P_DP]
-    r = _O_RESONANCE
-    o[r] = fn_seed
-    o[r + 1] = fn_5dof
-    o[r + 2] = fn
-    o[r + 3] = fpvs
-    o[r + 4] = 100.0 * (fpvs - fn) / fn
-    o[r + 5] = p[P_ST]
+    o[O_FN_IVB] = fn_ivb
+    o[O_FN_5DOF] = fn_5dof
+    o[O_FN] = fn
+    o[O_FPVS] = fpvs
+    o[O_MARGIN] = 100.0 * (fpvs - fn) / fn
+    o[O_ST] = p[P_ST]
 
 
 _TILE = 64
@@ -486,6 +538,109 @@ def _range_status(aux, p, atm, wind, diag):
     return S_ATMOSPHERE if code == DIAG_ATMOSPHERE else S_WIND
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _limit_at_step_gust_ends(t, h, gusts, gust_t0):
+    """The step size h, shortened so that no step crosses the end of an active step gust (a
+    discontinuity in the wind)."""
+    for gi in range(gusts.shape[0]):
+        if gusts[gi, GUST_SHAPE] == SHAPE_STEP and not np.isnan(gust_t0[gi]):
+            t_off = gust_t0[gi] + gusts[gi, GUST_DURATION]
+            if t_off > t + 1e-12 and t + h > t_off:
+                h = t_off - t
+    return h
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dormand_prince_step(t, h, y, k, ytmp, ynew, scratch, aux, rtol, atol,
+                         p, atm, aero, wind, gusts, gust_t0):
+    """One Dormand-Prince 5(4) step from (t, y), with ``k[0]`` = f(t, y) on entry.
+
+    Fills the stages ``k[1..6]`` (``k[6]`` = f(t + h, ynew), FSAL) and ``ynew``, and leaves
+    ``aux`` at the new state. Returns the RMS error norm scaled by atol + rtol |y|.
+    """
+    n = NY
+    for s in range(1, 6):
+        for j in range(n):
+            acc = 0.0
+            for m in range(s):
+                acc += _A[s, m] * k[m, j]
+            ytmp[j] = y[j] + h * acc
+        rhs(t + _C[s] * h, ytmp, p, atm, aero, wind, gusts, gust_t0, scratch, aux)
+        for j in range(n):
+            k[s, j] = scratch[j]
+    for j in range(n):
+        acc = 0.0
+        for m in range(6):
+            acc += _B[m] * k[m, j]
+        ynew[j] = y[j] + h * acc
+    rhs(t + h, ynew, p, atm, aero, wind, gusts, gust_t0, scratch, aux)
+    for j in range(n):
+        k[6, j] = scratch[j]
+    enorm = 0.0
+    for j in range(n):
+        e = 0.0
+        for m in range(7):
+            e += _E[m] * k[m, j]
+        sc = atol + rtol * max(abs(y[j]), abs(ynew[j]))
+        r = h * e / sc
+        enorm += r * r
+    return np.sqrt(enorm / n)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dense_coefficients(k, qmat):
+    """The dense-output polynomial coefficients of the accepted step, into ``qmat``."""
+    for j in range(NY):
+        for c in range(4):
+            acc = 0.0
+            for m in range(7):
+                acc += k[m, j] * _P[m, c]
+            qmat[j, c] = acc
+
+
+#: Event kinds of :func:`_bisect_event`: ground contact; a gust's index is its own kind.
+EVENT_NONE, EVENT_GROUND = -2, -1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _bisect_event(kind, t, y, qmat, h, p, atm, aero, wind, gusts, gust_t0, yint, scratch,
+                  aux):
+    """Fraction theta of the step (t, t + h] at which an event happens, by bisection on the
+    dense output to 1e-9 s: ground contact of the lowest body point (``EVENT_GROUND``) or the
+    CG crossing gust ``kind``'s onset altitude."""
+    lo, hi = 0.0, 1.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        _dense(y, qmat, h, mid, yint)
+        if kind == EVENT_GROUND:
+            before = _clearance(t + mid * h, yint, p, atm, aero, wind, gusts, gust_t0,
+                                scratch, aux) > 0.0
+        else:
+            before = -yint[2] > gusts[kind, GUST_ONSET]
+        if before:
+            lo = mid
+        else:
+            hi = mid
+        if (hi - lo) * h < 1e-9:
+            break
+    return hi
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _first_gust_onset(t, y, qmat, h, h_cg_new, t_event, event, p, atm, aero, wind, gusts,
+                      gust_t0, yint, scratch, aux):
+    """The earliest of (t_event, event) and the onsets of gusts not yet triggered whose
+    altitude the CG crosses in this step."""
+    for gi in range(gusts.shape[0]):
+        if np.isnan(gust_t0[gi]) and -y[2] > gusts[gi, GUST_ONSET] >= h_cg_new:
+            tg = t + _bisect_event(gi, t, y, qmat, h, p, atm, aero, wind, gusts, gust_t0,
+                                   yint, scratch, aux) * h
+            if tg < t_event:
+                t_event = tg
+                event = gi
+    return t_event, event
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, max_step,
               p, atm, aero, wind, gusts, gust_t0, stats, diag):
@@ -505,6 +660,8 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
         Time reached, next step size, next output index, samples written, and one of the
         ``S_*`` codes. On ``S_IMPACT`` the last sample is the state at ground contact.
     """
+    # Long (about 90 lines) on purpose: the step loop's control flow (reject, events, output,
+    # accept) reads best in one place; the step, the events and the bisection are helpers.
     n = NY
     max_rows = out.shape[1] - out0
     room = int(max_step / dt_out) + 3  # samples one step can write
@@ -537,49 +694,17 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
         if rows + tn + room > max_rows:
             status = S_BUFFER_FULL
             break
-        h = min(h, max_step)
-        # do not step across the end of a step gust (a discontinuity in the wind)
-        for gi in range(gusts.shape[0]):
-            if gusts[gi, GUST_SHAPE] == SHAPE_STEP and not np.isnan(gust_t0[gi]):
-                t_off = gust_t0[gi] + gusts[gi, GUST_DURATION]
-                if t_off > t + 1e-12 and t + h > t_off:
-                    h = t_off - t
+        h = _limit_at_step_gust_ends(t, min(h, max_step), gusts, gust_t0)
         min_step = 1e-12 * max(1.0, abs(t))
         if h < min_step:
             status = S_STEP_UNDERFLOW
             break
 
-        # one Dormand-Prince step
         for j in range(n):
             k[0, j] = f0[j]
-        for s in range(1, 6):
-            for j in range(n):
-                acc = 0.0
-                for m in range(s):
-                    acc += _A[s, m] * k[m, j]
-                ytmp[j] = y[j] + h * acc
-            rhs(t + _C[s] * h, ytmp, p, atm, aero, wind, gusts, gust_t0, scratch, aux)
-            for j in range(n):
-                k[s, j] = scratch[j]
-        for j in range(n):
-            acc = 0.0
-            for m in range(6):
-                acc += _B[m] * k[m, j]
-            ynew[j] = y[j] + h * acc
-        rhs(t + h, ynew, p, atm, aero, wind, gusts, gust_t0, scratch, aux)
-        for j in range(n):
-            k[6, j] = scratch[j]
+        enorm = _dormand_prince_step(t, h, y, k, ytmp, ynew, scratch, aux, rtol, atol,
+                                     p, atm, aero, wind, gusts, gust_t0)
         stats[ST_RHS] += 6
-        enorm = 0.0
-        for j in range(n):
-            e = 0.0
-            for m in range(7):
-                e += _E[m] * k[m, j]
-            sc = atol + rtol * max(abs(y[j]), abs(ynew[j]))
-            r = h * e / sc
-            enorm += r * r
-        enorm = np.sqrt(enorm / n)
-
         if not np.isfinite(enorm):
             stats[ST_REJECTED] += 1
             h *= _MIN_FACTOR
@@ -595,54 +720,24 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
         # accepted ----------------------------------------------------------------------
         stats[ST_STEPS] += 1
         t_new = t + h
-        h_cg_new = -ynew[2]
-        for j in range(n):
-            for c in range(4):
-                acc = 0.0
-                for m in range(7):
-                    acc += k[m, j] * _P[m, c]
-                qmat[j, c] = acc
+        _dense_coefficients(k, qmat)
 
         # events in (t, t_new]: ground contact and gust onsets; keep the earliest
         t_event = np.inf
-        event = -2  # -1 ground, >= 0 gust index
+        event = EVENT_NONE
         if min(aux[A_H_CANOPY], aux[A_H_PAYLOAD]) <= 0.0:
-            lo, hi = 0.0, 1.0
-            for _ in range(80):
-                mid = 0.5 * (lo + hi)
-                _dense(y, qmat, h, mid, yint)
-                if _clearance(t + mid * h, yint, p, atm, aero, wind, gusts, gust_t0,
-                              scratch, aux) > 0.0:
-                    lo = mid
-                else:
-                    hi = mid
-                if (hi - lo) * h < 1e-9:
-                    break
-            t_event = t + hi * h
-            event = -1
+            t_event = t + _bisect_event(EVENT_GROUND, t, y, qmat, h, p, atm, aero, wind,
+                                        gusts, gust_t0, yint, scratch, aux) * h
+            event = EVENT_GROUND
         else:
             rs = _range_status(aux, p, atm, wind, diag)
             if rs >= 0:
                 status = rs
                 break
-        for gi in range(gusts.shape[0]):
-            if np.isnan(gust_t0[gi]) and -y[2] > gusts[gi, GUST_ONSET] >= h_cg_new:
-                lo, hi = 0.0, 1.0
-                for _ in range(80):
-                    mid = 0.5 * (lo + hi)
-                    _dense(y, qmat, h, mid, yint)
-                    if -yint[2] > gusts[gi, GUST_ONSET]:
-                        lo = mid
-                    else:
-                        hi = mid
-                    if (hi - lo) * h < 1e-9:
-                        break
-                tg = t + hi * h
-                if tg < t_event:
-                    t_event = tg
-                    event = gi
+        t_event, event = _first_gust_onset(t, y, qmat, h, -ynew[2], t_event, event, p, atm,
+                                           aero, wind, gusts, gust_t0, yint, scratch, aux)
 
-        t_stop = t_new if event == -2 else t_event
+        t_stop = t_new if event == EVENT_NONE else t_event
         # output samples inside this step
         while k_out * dt_out <= t_stop:
             tk = k_out * dt_out
@@ -655,13 +750,13 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
                 rows += tn
                 tn = 0
 
-        if event >= -1:
+        if event != EVENT_NONE:
             _dense(y, qmat, h, (t_event - t) / h, yint)
             for j in range(n):
                 y[j] = yint[j]
             _normalise_quaternion(y)
             t = t_event
-            if event == -1:
+            if event == EVENT_GROUND:
                 _emit(t, y, p, atm, aero, wind, gusts, gust_t0, tile[tn], ytmp, scratch, aux)
                 tn += 1
                 status = S_IMPACT

@@ -1,0 +1,168 @@
+"""``chuteviz resonance``: the seed's Section IV analysis of a case or a log.
+
+From a trajectory (simulated from a case, or read from an MCAP log) this computes
+
+* the frequencies along the actual trajectory (``/chute/resonance``) and along the seed's
+  idealised vertical steady descent, with both natural-frequency estimates;
+* the resonance bands: altitude ranges where |margin| <= 20 % (IV.D) and 30 % (IV.E);
+* the critical Strouhal map over altitude x velocity and the critical Reynolds map over
+  altitude x Strouhal (IV.E), with the trajectory drawn on each;
+* a verdict.
+
+Its outputs (report.md, CSV tables, figures, a recording) are made by
+:mod:`chuteviz.reports.resonance`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from chuteviz.analysis.metrics import resonance_bands
+from chuteviz.case import Case
+from chuteviz.errors import AtmosphereRangeError, ChutevizError
+from chuteviz.physics import shedding
+from chuteviz.simulation.packing import ResonanceInputs, atmosphere_for, resonance_inputs
+from chuteviz.simulation.trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class Map:
+    """A critical-value map on a grid, with the trajectory drawn on it."""
+
+    name: str
+    altitude_m: np.ndarray
+    x: np.ndarray  # velocity [m/s] (Strouhal map) or Strouhal [-] (Reynolds map)
+    values: np.ndarray  # (n_altitude, n_x)
+    trajectory_x: np.ndarray
+    trajectory_altitude_m: np.ndarray
+
+
+@dataclass
+class Report:
+    case: Case
+    inputs: ResonanceInputs
+    thresholds_pct: tuple[float, ...]
+    trajectory: dict[str, np.ndarray]
+    steady: dict[str, np.ndarray]
+    bands: dict[float, list[tuple[float, float]]]
+    closest_margin_pct: float
+    closest_altitude_m: float
+    maps: list[Map] = field(default_factory=list)
+    source: str = ""
+    partial: str = ""  # why the trajectory stops short of the ground, if it does
+
+    def verdict(self) -> list[str]:
+        """One line per threshold: the altitude bands at risk, or 'no intersection'; first a
+        warning if the trajectory does not reach the ground (a truncated log, say)."""
+        lines = [f"PARTIAL: {self.partial}"] if self.partial else []
+        for thr in self.thresholds_pct:
+            b = self.bands[thr]
+            if b:
+                ranges = ", ".join(f"{top / 1e3:.1f}-{bot / 1e3:.1f} km" for top, bot in b)
+                lines.append(f"|margin| <= {thr:g}%: AT RISK {ranges}")
+            else:
+                lines.append(f"|margin| <= {thr:g}%: no intersection")
+        lines.append(f"closest approach: margin {self.closest_margin_pct:+.1f}% at "
+                     f"{self.closest_altitude_m / 1e3:.2f} km")
+        return lines
+
+
+def _atmosphere_on(case: Case, altitude_m: np.ndarray, key: str):
+    model = atmosphere_for(case)
+    try:
+        return model(np.asarray(altitude_m) + case.ground_elevation_m)
+    except AtmosphereRangeError as e:
+        raise ChutevizError(f"resonance.{key}: the map grid leaves the atmosphere: {e}") from None
+
+
+def _frequencies(density_kg_m3, speed_m_s, ins: ResonanceInputs) -> dict[str, np.ndarray]:
+    """Both f_n estimates, the one the margin uses, f_PVS and the margin, at (rho, V)."""
+    fn_ivb = shedding.natural_frequency(density_kg_m3, speed_m_s, *ins.ivb)
+    fn_5dof = shedding.natural_frequency(density_kg_m3, speed_m_s, *ins.five_dof)
+    fn = fn_5dof if ins.model == "5dof" else fn_ivb
+    fpvs = shedding.pvs_frequency(speed_m_s, ins.strouhal, ins.projected_diameter_m)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        margin = shedding.frequency_margin_pct(fpvs, fn)
+    return {"natural_frequency_ivb_hz": fn_ivb, "natural_frequency_5dof_hz": fn_5dof,
+            "natural_frequency_hz": fn, "pvs_frequency_hz": fpvs,
+            "frequency_margin_pct": margin}
+
+
+def trajectory_table(traj: Trajectory, ins: ResonanceInputs) -> dict[str, np.ndarray]:
+    """Frequencies along the trajectory, recomputed for ``ins`` (so a new St applies)."""
+    v = traj.airspeed_m_s
+    rho = traj.density_kg_m3
+    return {"time_s": traj.time_s, "altitude_m": traj.altitude_m, "airspeed_m_s": v,
+            "density_kg_m3": rho, **_frequencies(rho, v, ins)}
+
+
+def steady_table(case: Case, ins: ResonanceInputs,
+                 altitude_m: np.ndarray) -> dict[str, np.ndarray]:
+    """The seed's idealisation: vertical steady descent at each altitude (IV.B eq. 1)."""
+    rho = _atmosphere_on(case, altitude_m, "map_altitude_m").density_kg_m3
+    p = ins.ivb
+    v = shedding.steady_descent_velocity(rho, p.system_mass_kg, p.drag_area_m2, p.gravity_m_s2)
+    return {"altitude_m": np.asarray(altitude_m, float), "steady_velocity_m_s": v,
+            "density_kg_m3": rho, **_frequencies(rho, v, ins)}
+
+
+def maps(case: Case, ins: ResonanceInputs, traj: Trajectory | None, n: int = 200) -> list[Map]:
+    """The critical Strouhal and Reynolds maps on n x n grids (vectorised over the grid)."""
+    r = case.resonance
+    h = np.linspace(*r.map_altitude_m, n)
+    atm = _atmosphere_on(case, h, "map_altitude_m")
+    v = np.linspace(*r.map_velocity_m_s, n)
+    st = np.linspace(*r.map_strouhal, n)
+    st_map = shedding.strouhal_map(atm.density_kg_m3, v, ins.pendulum, ins.projected_diameter_m)
+    re_map, _ = shedding.reynolds_map(atm.density_kg_m3, atm.viscosity_pa_s, st, ins.pendulum,
+                                       ins.projected_diameter_m, ins.nominal_diameter_m)
+    if traj is not None:
+        th, tv = traj.altitude_m, traj.airspeed_m_s
+        fn = shedding.natural_frequency(traj.density_kg_m3, tv, *ins.pendulum)
+        t_st = fn * ins.projected_diameter_m / tv  # the trajectory's own critical St
+    else:
+        th = tv = t_st = np.zeros(0)
+    return [Map("critical_strouhal", h, v, st_map, tv, th),
+            Map("critical_reynolds", h, st, re_map, t_st, th)]
+
+
+def analyse(traj: Trajectory, *, strouhal: float | None = None,
+            thresholds_pct: Sequence[float] | None = None, grid: int = 200,
+            source: str = "") -> Report:
+    """The whole Section IV analysis of a trajectory and its case."""
+    case = traj.case
+    ins = resonance_inputs(case, strouhal)
+    thr = tuple(thresholds_pct) if thresholds_pct else case.resonance.bands_pct
+    if any(not t > 0 for t in thr):
+        raise ChutevizError(f"resonance bands: thresholds must be > 0 % (got "
+                            f"{', '.join(map(str, thr))})")
+    tt = trajectory_table(traj, ins)
+    hs = np.linspace(max(0.0, case.resonance.map_altitude_m[0]),
+                     min(float(np.max(traj.altitude_m)), case.resonance.map_altitude_m[1]), 400)
+    st_tab = steady_table(case, ins, hs)
+    m = tt["frequency_margin_pct"]
+    finite = np.isfinite(m)
+    i = int(np.nanargmin(np.abs(np.where(finite, m, np.inf)))) if np.any(finite) else 0
+    return Report(case, ins, thr, tt, st_tab,
+                  {t: resonance_bands(tt["altitude_m"], m, t) for t in thr},
+                  float(m[i]) if np.any(finite) else float("nan"), float(tt["altitude_m"][i]),
+                  maps(case, ins, traj, grid), source, _partial(traj))
+
+
+_ENDINGS = {"truncated": "the log is truncated (the run did not finish writing)",
+            "max_time": "the run reached solver.max_time_s",
+            "error": "the run stopped with an error"}
+
+
+def _partial(traj: Trajectory) -> str:
+    """'' for a run that reached the ground, else what the analysis covers and why."""
+    if traj.termination == "impact":
+        return ""
+    why = _ENDINGS.get(traj.termination, f"the run ended with '{traj.termination}'")
+    return (f"only {traj.altitude_m[0] / 1e3:.2f}-{traj.altitude_m[-1] / 1e3:.2f} km "
+            f"(t = {traj.time_s[0]:.1f}-{traj.time_s[-1]:.1f} s) analysed: {why}")
+
+

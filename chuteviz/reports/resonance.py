@@ -1,0 +1,167 @@
+"""``chuteviz resonance`` outputs: report.md, CSV tables, PNG figures and a recording of a
+:class:`~chuteviz.analysis.resonance.Report` (docs/resonance.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from chuteviz.analysis.resonance import Map, Report
+from chuteviz.errors import OutputExistsError
+from chuteviz.reports.figures import pyplot
+from chuteviz.reports.tables import write_columns, write_rows
+from chuteviz.simulation.trajectory import Trajectory
+
+
+def _long(m: Map, xname: str, vname: str) -> dict[str, np.ndarray]:
+    hh, xx = np.meshgrid(m.altitude_m, m.x, indexing="ij")
+    return {"altitude_m": hh.ravel(), xname: xx.ravel(), vname: m.values.ravel()}
+
+
+def figures(report: Report, out: Path) -> list[Path]:
+    """PNG figures of the frequencies, the margin and the two maps (needs matplotlib)."""
+    plt = pyplot()
+    if plt is None:
+        return []
+    ins, tt, st = report.inputs, report.trajectory, report.steady
+    name = report.case.name
+    paths = []
+    band = max(report.thresholds_pct)
+    other = "5dof" if ins.model == "seed-iv" else "ivb"
+
+    def shade(ax, thr=min(report.thresholds_pct)):
+        for top, bot in report.bands[thr]:
+            ax.axhspan(bot / 1e3, top / 1e3, color="magenta", alpha=0.15,
+                       label=f"|margin| <= {thr:g}%")
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    h = tt["altitude_m"] / 1e3
+    ax.plot(tt["natural_frequency_hz"], h, "C0", label=f"f_n ({ins.model}), trajectory")
+    ax.plot(tt[f"natural_frequency_{other}_hz"], h, "C0--", lw=0.8,
+            label=f"f_n ({other}), trajectory")
+    ax.plot(tt["pvs_frequency_hz"], h, "C3", label=f"f_PVS (St = {ins.strouhal:g}), trajectory")
+    ax.plot(st["natural_frequency_hz"], st["altitude_m"] / 1e3, "C0:", label="f_n, steady descent")
+    ax.plot(st["pvs_frequency_hz"], st["altitude_m"] / 1e3, "C3:", label="f_PVS, steady descent")
+    shade(ax)
+    ax.set_xscale("log")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("altitude [km]")
+    ax.set_title(f"{name}: shedding vs natural frequency (seed IV.B)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    paths.append(out / "frequencies.png")
+    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    ax.plot(tt["frequency_margin_pct"], h, "C3", label="trajectory")
+    ax.plot(st["frequency_margin_pct"], st["altitude_m"] / 1e3, "k:", label="steady descent")
+    for thr, alpha in zip(sorted(report.thresholds_pct), (0.25, 0.12, 0.08)):
+        ax.axvspan(-thr, thr, color="magenta", alpha=alpha, label=f"±{thr:g}%")
+    ax.axvline(0, color="k", lw=0.5)
+    ax.set_xlim(-100, 300)
+    ax.set_xlabel("frequency margin 100 (f_PVS - f_n) / f_n [%]")
+    ax.set_ylabel("altitude [km]")
+    ax.set_title(f"{name}: frequency margin (seed IV.D)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    paths.append(out / "margin.png")
+    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+    lo, hi = ins.strouhal * (1 - band / 100), ins.strouhal * (1 + band / 100)
+    for m in report.maps:
+        fig, ax = plt.subplots(figsize=(7, 6))
+        hk = m.altitude_m / 1e3
+        if m.name == "critical_strouhal":
+            pc = ax.pcolormesh(m.x, hk, m.values, shading="auto", cmap="viridis")
+            fig.colorbar(pc, ax=ax, label="critical Strouhal number St_crit [-]")
+            cs = ax.contour(m.x, hk, m.values, levels=sorted({lo, ins.strouhal, hi}),
+                            colors=["w", "r", "w"], linewidths=[1, 2, 1])
+            ax.clabel(cs, fmt="%.3f", fontsize=8)
+            ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, "c", lw=2,
+                    label="trajectory (airspeed)")
+            ax.set_xlabel("velocity [m/s]")
+            ax.set_title(f"{name}: critical Strouhal, St {lo:.3f}-{hi:.3f} in white (±{band:g}%)")
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                lv = np.log10(m.values)
+            pc = ax.pcolormesh(m.x, hk, lv, shading="auto", cmap="magma")
+            fig.colorbar(pc, ax=ax, label="log10 critical Reynolds number on D0 [-]")
+            ax.axvspan(lo, hi, color="w", alpha=0.15, label=f"St {lo:.3f}-{hi:.3f}")
+            ax.axvline(ins.strouhal, color="r", lw=1.5, label=f"St = {ins.strouhal:g}")
+            ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, "c", lw=2,
+                    label="trajectory's critical St")
+            ax.set_xlim(m.x[0], m.x[-1])
+            ax.set_xlabel("Strouhal number [-]")
+            ax.set_title(f"{name}: critical Reynolds number (white: NaN = never resonant)")
+        ax.set_ylim(hk[0], hk[-1])
+        ax.set_ylabel("altitude [km]")
+        ax.legend(fontsize=8, loc="upper right")
+        paths.append(out / f"{m.name}.png")
+        fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
+        plt.close(fig)
+    return paths
+
+
+def write_outputs(report: Report, traj: Trajectory, out_dir: str | Path, *,
+                  overwrite: bool = False) -> dict[str, Path]:
+    """report.md, CSV tables, PNG figures and resonance.rrd in ``out_dir``."""
+    out = Path(out_dir)
+    if (out / "report.md").exists() and not overwrite:
+        raise OutputExistsError(out, "already holds a report")
+    out.mkdir(parents=True, exist_ok=True)
+    files = {
+        "trajectory": write_columns(out / "trajectory.csv", report.trajectory),
+        "steady": write_columns(out / "steady_descent.csv", report.steady),
+    }
+    rows = [(t, top, bot) for t in report.thresholds_pct for top, bot in report.bands[t]]
+    files["bands"] = write_rows(out / "bands.csv", ("threshold_pct", "top_m", "bottom_m"), rows)
+    sm, rm = report.maps
+    files["critical_strouhal"] = write_columns(out / "critical_strouhal.csv",
+                                            _long(sm, "velocity_m_s", "critical_strouhal"))
+    files["critical_reynolds"] = write_columns(out / "critical_reynolds.csv",
+                                            _long(rm, "strouhal", "critical_reynolds"))
+    pngs = figures(report, out)
+    for p in pngs:
+        files[p.stem + "_png"] = p
+    from chuteviz.viewer import app
+
+    files["recording"] = app.write_rrd(app.scene([traj]), out / "resonance.rrd",
+                                       images={p.stem: p for p in pngs})
+    (out / "report.md").write_text(_markdown(report, files, bool(pngs)))
+    files["report"] = out / "report.md"
+    return files
+
+
+def _markdown(report: Report, files: dict[str, Path], have_png: bool) -> str:
+    ins, c = report.inputs, report.case
+    p = ins.ivb
+    lines = [f"# PVS resonance: {c.name}", "", c.description, "",
+             f"Source: {report.source or 'simulation'}; equations: {c.equations}; "
+             f"planet: {c.planet}.", "", "## Verdict", ""]
+    lines += [f"- {v}" for v in report.verdict()]
+    lines += ["", f"The margin uses f_n = `{ins.model}` (`resonance.natural_frequency`). Both "
+              "estimates are in trajectory.csv.", "", "## Inputs (seed IV.B)", "",
+              "| quantity | value |", "|---|---|",
+              f"| Strouhal number St | {ins.strouhal:g} |",
+              f"| projected diameter d_p | {ins.projected_diameter_m:.2f} m |",
+              f"| nominal diameter d_0 | {ins.nominal_diameter_m:.2f} m |",
+              f"| chute C_d (eqs. 3, 5) | {ins.canopy_drag_coefficient:.3f} |",
+              f"| chute inertia, eq. 3 | {p.canopy_inertia_kg_m2:.0f} kg m² |",
+              f"| half-sphere m_A / rho | {p.apparent_mass_per_density_m3:.0f} m³ |",
+              f"| DTV mass, inertia, C_D A | {p.payload_mass_kg:g} kg, "
+              f"{p.payload_inertia_kg_m2:g} kg m², {p.payload_drag_area_m2:g} m² |",
+              f"| chute mass, trailing distance | {p.canopy_mass_kg:g} kg, "
+              f"{p.trailing_distance_m:g} m |",
+              f"| gravity | {ins.gravity_m_s2:g} m/s² |", "", "## Bands", "",
+              "| threshold | top | bottom |", "|---|---|---|"]
+    for t in report.thresholds_pct:
+        for top, bot in report.bands[t] or [(float("nan"), float("nan"))]:
+            lines.append(f"| {t:g}% | {top / 1e3:.2f} km | {bot / 1e3:.2f} km |"
+                         if np.isfinite(top) else f"| {t:g}% | none | |")
+    lines += ["", "## Files", ""] + [f"- `{f.name}`" for f in files.values()]
+    if not have_png:
+        lines.append("- (no PNG figures: pip install 'chuteviz[plots]' for matplotlib)")
+    return "\n".join(lines) + "\n"

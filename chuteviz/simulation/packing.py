@@ -1,0 +1,306 @@
+"""A case as the compiled kernel takes it: its models, its kernel parameter vector, and the
+Section IV.B inputs, each derived in one place.
+
+:func:`pack` checks a case against its models (release point, wind profile, gusts) and
+returns a :class:`PackedCase`. The derived quantities that more than one analysis needs (the
+models, the apparent mass per density, the drag area, the IV.B pendulum parameters) are
+functions of a case here, so every user computes them the same way.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from chuteviz.case import Case
+from chuteviz.errors import AtmosphereRangeError, CaseError
+from chuteviz.physics import aero, atmosphere, mass, shedding
+from chuteviz.physics import dynamics as dyn
+from chuteviz.physics.planets import PLANETS
+from chuteviz.physics.shedding import PendulumParameters
+from chuteviz.physics.wind import WindProfile
+
+
+def _mtime(spec: str) -> float:
+    """A file's modification time (0 for a built-in model name), so caches see edits."""
+    return Path(spec).stat().st_mtime if Path(spec).is_file() else 0.0
+
+
+@functools.lru_cache(maxsize=16)
+def _atmosphere_model(spec: str, planet: str, mtime: float):
+    if spec == "us1976":
+        return atmosphere.US1976()
+    if spec == "mars-glenn":
+        return atmosphere.MarsGlenn()
+    return atmosphere.TabulatedAtmosphere.from_csv(spec, PLANETS[planet].gas)
+
+
+def atmosphere_for(case: Case):
+    """The atmosphere model a case uses."""
+    spec = case.atmosphere or PLANETS[case.planet].default_atmosphere
+    return _atmosphere_model(spec, case.planet, _mtime(spec))
+
+
+@functools.lru_cache(maxsize=16)
+def _atmosphere_grid(model):
+    lo, hi = model.altitude_range_m
+    return atmosphere.sample_grid(model, lo, hi)
+
+
+@functools.lru_cache(maxsize=32)
+def _aero(spec: str, mtime: float) -> aero.CanopyAero:
+    return aero.load(spec)
+
+
+def aero_for(case: Case) -> aero.CanopyAero:
+    """The canopy table a case uses."""
+    return _aero(case.canopy.aero, _mtime(case.canopy.aero))
+
+
+def gravity_for(case: Case) -> float:
+    """The case's planet's gravity [m/s^2]."""
+    return PLANETS[case.planet].gravity_m_s2
+
+
+def apparent_mass_per_density(case: Case) -> float:
+    """m_app / rho for the case's apparent-mass model [m^3]."""
+    c = case.canopy
+    if c.apparent_mass_model == "half_sphere":
+        return float(mass.apparent_mass_half_sphere(
+            1.0, c.half_sphere_coefficient, c.projected_diameter_ratio * c.diameter_m))
+    return float(mass.apparent_mass_k(1.0, c.apparent_mass_coefficient, c.diameter_m))
+
+
+def drag_area_m2(case: Case, canopy_c_t: float | None = None) -> float:
+    """C_T S0 of the canopy (at ``canopy_c_t``, default its table's C_T(0)) plus the
+    payload's C_D A [m^2]: the drag area of steady descent."""
+    c_t = aero_for(case).c_t0 if canopy_c_t is None else canopy_c_t
+    return c_t * float(aero.reference_area_m2(case.canopy.diameter_m)) + case.payload.drag_area_m2
+
+
+def steady_descent_q_pa(case: Case) -> float:
+    """Dynamic pressure of the case's steady descent at alpha = 0, drag = weight [Pa]
+    (:func:`chuteviz.physics.shedding.steady_dynamic_pressure`)."""
+    return float(shedding.steady_dynamic_pressure(
+        case.payload.mass_kg + case.canopy.mass_kg, drag_area_m2(case), gravity_for(case)))
+
+
+@dataclass(frozen=True)
+class ResonanceInputs:
+    """Everything the seed's IV.B chain needs, from a case."""
+
+    strouhal: float
+    model: str                      # resonance.natural_frequency: "seed-iv" or "5dof"
+    projected_diameter_m: float
+    nominal_diameter_m: float
+    gravity_m_s2: float
+    ivb: PendulumParameters         # the seed's IV.B values (eqs. 2-3, C_d of eq. 5)
+    five_dof: PendulumParameters    # the 5-DOF model's own mass properties and C_T(0)
+    canopy_drag_coefficient: float  # C_d of IV.B eqs. 3 and 5
+
+    @property
+    def pendulum(self) -> PendulumParameters:
+        """The parameters of the f_n the margin uses."""
+        return self.five_dof if self.model == "5dof" else self.ivb
+
+
+def resonance_inputs(case: Case, strouhal: float | None = None) -> ResonanceInputs:
+    """The IV.B parameters of a case (``strouhal`` overrides ``resonance.strouhal``)."""
+    c, p, r = case.canopy, case.payload, case.resonance
+    st = r.strouhal if strouhal is None else strouhal
+    if not st > 0:
+        raise CaseError("resonance.strouhal", f"must be > 0 (got {st:g})")
+    ct0 = aero_for(case).c_t0
+    cd = r.canopy_drag_coefficient or ct0
+    dp = c.projected_diameter_ratio * c.diameter_m
+    s0 = float(aero.reference_area_m2(c.diameter_m))
+    g = gravity_for(case)
+    ivb = PendulumParameters(
+        p.mass_kg, p.inertia_kg_m2, p.drag_area_m2, c.mass_kg,
+        float(shedding.canopy_inertia_ivb(c.mass_kg, cd, c.diameter_m)), cd * s0,
+        float(mass.apparent_mass_half_sphere(1.0, c.half_sphere_coefficient, dp)),
+        c.trailing_distance_m, g)
+    five = PendulumParameters(p.mass_kg, p.inertia_kg_m2, p.drag_area_m2, c.mass_kg,
+                              c.inertia_kg_m2, ct0 * s0, apparent_mass_per_density(case),
+                              c.trailing_distance_m, g)
+    return ResonanceInputs(st, r.natural_frequency, dp, c.diameter_m, g, ivb, five, cd)
+
+
+def shedding_direction(case: Case) -> tuple[float, float]:
+    """Azimuth at t = 0 [rad] and rotation rate [rad/s] of the shedding force.
+
+    ``fixed``: the case's azimuth, no rotation. ``rotating``: the initial azimuth and the sense
+    of rotation are drawn from ``numpy.random.default_rng(resonance.seed)``, so a sweep can
+    disperse them reproducibly.
+    """
+    r = case.resonance
+    if r.shedding_direction == "fixed":
+        return math.radians(r.shedding_azimuth_deg), 0.0
+    rng = np.random.default_rng(r.seed)
+    az0 = float(rng.uniform(0.0, 2.0 * math.pi))
+    sense = 1.0 if rng.uniform() < 0.5 else -1.0
+    return az0, sense * math.radians(r.shedding_rotation_deg_s)
+
+
+@dataclass(frozen=True, eq=False)
+class PackedCase:
+    """A case as the flat arrays the compiled right-hand side takes."""
+
+    case: Case
+    params: np.ndarray = field(repr=False)   # np.array(KernelParams)
+    atm: np.ndarray = field(repr=False)
+    aero: np.ndarray = field(repr=False)
+    wind: np.ndarray = field(repr=False)
+    gusts: np.ndarray = field(repr=False)
+    atmosphere_name: str = ""
+    aero_name: str = ""
+
+    def initial_state(self) -> np.ndarray:
+        """The case's initial state vector (see :mod:`chuteviz.physics.dynamics`)."""
+        ini = self.case.initial
+        psi, theta, phi = np.radians([ini.heading_deg, ini.pitch_deg, ini.yaw_deg])
+        # 3-2-1 (psi about Z1, theta about Y2, phi about X3): body -> NED quaternion
+        cps, sps = math.cos(psi / 2), math.sin(psi / 2)
+        cth, sth = math.cos(theta / 2), math.sin(theta / 2)
+        cph, sph = math.cos(phi / 2), math.sin(phi / 2)
+        q = np.array([
+            cps * cth * cph + sps * sth * sph,
+            cps * cth * sph - sps * sth * cph,
+            cps * sth * cph + sps * cth * sph,
+            sps * cth * cph - cps * sth * sph,
+        ])
+        y = np.zeros(dyn.NY)
+        y[2] = -ini.altitude_m
+        y[3:6] = ini.velocity_m_s
+        y[6] = math.radians(ini.yaw_rate_deg_s)
+        y[7] = math.radians(ini.pitch_rate_deg_s)
+        y[8:12] = q / np.linalg.norm(q)
+        y[12] = 0.0  # shedding phase
+        return y
+
+    def evaluate(self, t: float, y: np.ndarray, gust_t0: np.ndarray | None = None):
+        """Right-hand side and derived quantities at one state: ``(dy, aux)``.
+
+        Raises AtmosphereRangeError if the state lies outside the atmosphere.
+        """
+        dy = np.zeros(dyn.NY)
+        aux = np.zeros(dyn.NAUX)
+        g0 = np.full(len(self.gusts), np.nan) if gust_t0 is None else gust_t0
+        dyn.rhs(float(t), np.asarray(y, dtype=float), self.params, self.atm, self.aero,
+                self.wind, self.gusts, g0, dy, aux)
+        code, value = dyn.out_of_range(aux, self.params, self.atm, self.wind)
+        if code != 0.0:
+            where = (f"'{self.atmosphere_name}' atmosphere" if code == dyn.DIAG_ATMOSPHERE
+                     else "wind profile")
+            raise AtmosphereRangeError(f"altitude {value:.6g} m is outside the {where}")
+        return dy, aux
+
+
+def _check_release(case: Case, model) -> None:
+    """The ground and the whole system at release must lie inside the atmosphere."""
+    c, ini = case.canopy, case.initial
+    lo, hi = model.altitude_range_m
+    elev = case.ground_elevation_m
+    if not (lo <= elev <= hi):
+        raise CaseError("ground_elevation_m", f"{elev:g} m is outside the '{model.name}' "
+                        f"atmosphere ({lo:g} to {hi:g} m)")
+    if ini.altitude_m + c.trailing_distance_m + elev > hi:
+        raise CaseError("initial.altitude_m",
+                        f"{ini.altitude_m:g} m puts the canopy (up to "
+                        f"{c.trailing_distance_m:g} m above the CG) above the top of the "
+                        f"'{model.name}' atmosphere ({hi - elev:g} m above ground); lower it "
+                        "or supply a tabulated atmosphere")
+    if ini.altitude_m <= c.trailing_distance_m:
+        raise CaseError("initial.altitude_m", f"{ini.altitude_m:g} m is within one trailing "
+                        f"distance ({c.trailing_distance_m:g} m) of the ground; start higher")
+
+
+def _wind_table(case: Case) -> np.ndarray:
+    """(altitude, east, north) rows of the wind profile [m, m/s], checked to cover the
+    flight from the ground to the canopy at release (no extrapolation is done)."""
+    w, top = case.wind, case.initial.altitude_m + case.canopy.trailing_distance_m
+    if w.profile:
+        prof = WindProfile.from_csv(w.profile)
+        wind = np.column_stack([prof.altitude_m, prof.east_m_s, prof.north_m_s])
+        key = "wind.profile"
+    elif w.altitude_m:
+        wind = np.column_stack([w.altitude_m, w.east_m_s, w.north_m_s]).astype(float)
+        key = "wind.altitude_m"
+    else:
+        return np.zeros((0, 3))
+    if wind[0, 0] > 0.0 or wind[-1, 0] < top:
+        raise CaseError(key, f"the wind profile covers {wind[0, 0]:g} to {wind[-1, 0]:g} m "
+                        f"but the system flies from 0 to {top:g} m; extend it (no "
+                        "extrapolation is done)")
+    return np.ascontiguousarray(wind)
+
+
+def _gust_table(case: Case) -> np.ndarray:
+    """One row per gust in the kernel's GUST_* layout."""
+    gusts = np.zeros((len(case.wind.gusts), 6))
+    for i, g in enumerate(case.wind.gusts):
+        if g.onset_altitude_m >= case.initial.altitude_m:
+            raise CaseError(f"wind.gusts[{i}].onset_altitude_m",
+                            f"{g.onset_altitude_m:g} m is not below the release altitude "
+                            f"{case.initial.altitude_m:g} m, so the gust would never trigger")
+        az = math.radians(g.direction_deg)
+        row = gusts[i]
+        row[dyn.GUST_ONSET] = g.onset_altitude_m
+        row[dyn.GUST_MAG] = g.magnitude_m_s
+        row[dyn.GUST_DIR_E], row[dyn.GUST_DIR_N] = math.sin(az), math.cos(az)
+        row[dyn.GUST_SHAPE] = dyn.SHAPE_STEP if g.shape == "step" else dyn.SHAPE_ONE_MINUS_COS
+        row[dyn.GUST_DURATION] = g.duration_s
+    return gusts
+
+
+def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float,
+                  table: aero.CanopyAero) -> dyn.KernelParams:
+    """The kernel's parameter record of a case, for its sampled atmosphere and aero table."""
+    c, pl, r = case.canopy, case.payload, case.resonance
+    ivb = resonance_inputs(case).ivb
+    az0, rate = shedding_direction(case)
+    return dyn.KernelParams(
+        payload_mass_kg=pl.mass_kg, canopy_mass_kg=c.mass_kg,
+        payload_inertia_kg_m2=pl.inertia_kg_m2, canopy_inertia_kg_m2=c.inertia_kg_m2,
+        trailing_distance_m=c.trailing_distance_m,
+        reference_area_m2=float(aero.reference_area_m2(c.diameter_m)),
+        nominal_diameter_m=c.diameter_m,
+        apparent_mass_per_density_m3=apparent_mass_per_density(case),
+        gravity_m_s2=gravity_for(case), payload_drag_area_m2=pl.drag_area_m2,
+        as_published=1.0 if case.equations == "as-published" else 0.0,
+        ground_elevation_m=case.ground_elevation_m,
+        atmosphere_base_m=atmosphere_base_m, atmosphere_step_m=atmosphere_step_m,
+        aero_step_rad=table.grid_step_rad,
+        gust_fluid_acceleration=1.0 if case.wind.gust_fluid_acceleration else 0.0,
+        strouhal=r.strouhal, projected_diameter_m=c.projected_diameter_ratio * c.diameter_m,
+        shedding_force_coefficient=r.shedding_force_coefficient,
+        shedding_azimuth_rad=az0, shedding_rate_rad_s=rate,
+        natural_frequency_5dof=1.0 if r.natural_frequency == "5dof" else 0.0,
+        ivb_apparent_mass_per_density_m3=ivb.apparent_mass_per_density_m3,
+        ivb_canopy_drag_coefficient=r.canopy_drag_coefficient or table.c_t0,
+        ivb_canopy_inertia_kg_m2=ivb.canopy_inertia_kg_m2,
+        c_t0=table.c_t0)
+
+
+def pack(case: Case) -> PackedCase:
+    """Check a case against its models and pack it for the integrator.
+
+    Raises
+    ------
+    CaseError
+        If the release point is outside the atmosphere or the wind profile, or a gust could
+        never trigger.
+    """
+    model = atmosphere_for(case)
+    _check_release(case, model)
+    h0, dh, atm_table = _atmosphere_grid(model)
+    table = aero_for(case)
+    wind = _wind_table(case)
+    gusts = _gust_table(case)
+    params = np.array(kernel_params(case, h0, dh, table), dtype=float)
+    aero_grid = np.ascontiguousarray(np.column_stack([table.grid_c_t, table.grid_c_n]))
+    return PackedCase(case, params, atm_table, aero_grid, wind, gusts, model.name, table.name)
