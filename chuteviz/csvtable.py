@@ -32,12 +32,87 @@ class NumericTable:
         return len(next(iter(self.columns.values()))) if self.columns else 0
 
 
+#: Fewest data rows a table may have (a table needs two points to interpolate).
+MIN_ROWS = 2
+
+
+def _lines(name: str, text: str) -> tuple[dict[str, str], list[tuple[int, str]]]:
+    """``# key: value`` metadata, and the other non-blank lines with their line numbers."""
+    metadata: dict[str, str] = {}
+    body: list[tuple[int, str]] = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if stripped.startswith("#"):
+            key, sep, value = stripped.lstrip("#").strip().partition(":")
+            key = key.strip().lower()
+            if sep and key and " " not in key:
+                metadata.setdefault(key, value.strip())
+            continue
+        body.append((lineno, line))
+    return metadata, body
+
+
+def _column_index(name: str, header: list[str], required, optional) -> dict[str, int]:
+    """Column name -> position in the header (case-insensitive); every required one."""
+    lower = [h.lower() for h in header]
+    index = {col: lower.index(col.lower()) for col in (*required, *optional)
+             if col.lower() in lower}
+    missing = [c for c in required if c not in index]
+    if missing:
+        raise DataFileError(
+            f"{name}: missing column '{missing[0]}' (header has: {', '.join(header)}); "
+            f"required columns are {', '.join(required)}"
+        )
+    return index
+
+
+def _parse_column(name: str, col: str, j: int, data: list[list[str]], linenos: list[int],
+                  allow_nan: bool) -> np.ndarray:
+    values = np.empty(len(data))
+    for i, row in enumerate(data):
+        cell = row[j].strip() if j < len(row) else ""
+        if cell == "" and allow_nan:
+            values[i] = math.nan
+            continue
+        try:
+            v = float(cell)
+        except ValueError:
+            shown = cell if cell else "(empty)"
+            raise DataFileError(
+                f"{name}: column '{col}', line {linenos[i]}: '{shown}' is not a number"
+            ) from None
+        if not math.isfinite(v):
+            raise DataFileError(
+                f"{name}: column '{col}', line {linenos[i]}: '{cell}' is not a finite number"
+            )
+        values[i] = v
+    return values
+
+
+def _ordered(name: str, columns: dict[str, np.ndarray], key: str, linenos: list[int],
+             allow_reversed: bool) -> dict[str, np.ndarray]:
+    """The columns with ``key`` strictly increasing (reversed if it strictly decreases and
+    that is allowed)."""
+    x = columns[key]
+    d = np.diff(x)
+    if allow_reversed and np.all(d < 0):
+        return {k: v[::-1].copy() for k, v in columns.items()}
+    if not np.all(d > 0):
+        bad = int(np.argmax(d <= 0)) + 1
+        raise DataFileError(
+            f"{name}: column '{key}', line {linenos[bad]}: values must be strictly "
+            f"{'monotonic' if allow_reversed else 'increasing'} ({x[bad - 1]:g} then {x[bad]:g})"
+        )
+    return columns
+
+
 def read_numeric_csv(
     path: str | Path,
     required: tuple[str, ...],
     optional: tuple[str, ...] = (),
     *,
-    min_rows: int = 2,
     increasing: str | None = None,
     allow_reversed: bool = True,
     allow_nan: tuple[str, ...] = (),
@@ -51,8 +126,6 @@ def read_numeric_csv(
     required, optional : tuple of str
         Column names (matched case-insensitively). A missing required column is an error;
         other unknown columns are ignored.
-    min_rows : int
-        Fewest data rows accepted.
     increasing : str, optional
         A column that must be strictly increasing (time or altitude), or, if
         ``allow_reversed``, strictly decreasing, in which case the whole table is reversed so
@@ -63,6 +136,7 @@ def read_numeric_csv(
     Returns
     -------
     NumericTable
+        At least :data:`MIN_ROWS` rows.
 
     Raises
     ------
@@ -73,79 +147,22 @@ def read_numeric_csv(
     name = str(p)
     if not p.is_file():
         raise DataFileError(f"{name}: file not found")
-    metadata: dict[str, str] = {}
-    body: list[tuple[int, str]] = []
     try:
         text = p.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError:
         raise DataFileError(f"{name}: not a text CSV file (it is not UTF-8)") from None
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        stripped = line.strip()
-        if not stripped:
-            continue
-        if stripped.startswith("#"):
-            content = stripped.lstrip("#").strip()
-            if ":" in content:
-                key, _, value = content.partition(":")
-                key = key.strip().lower()
-                if key and " " not in key:
-                    metadata.setdefault(key, value.strip())
-            continue
-        body.append((lineno, line))
+    metadata, body = _lines(name, text)
     if not body:
         raise DataFileError(f"{name}: no header row; expected columns {', '.join(required)}")
     rows = list(csv.reader([line for _, line in body]))
-    header = [h.strip() for h in rows[0]]
-    lower = [h.lower() for h in header]
-    wanted = list(required) + [c for c in optional]
-    index: dict[str, int] = {}
-    for col in wanted:
-        if col.lower() in lower:
-            index[col] = lower.index(col.lower())
-    missing = [c for c in required if c not in index]
-    if missing:
-        raise DataFileError(
-            f"{name}: missing column '{missing[0]}' (header has: {', '.join(header)}); "
-            f"required columns are {', '.join(required)}"
-        )
-    data = rows[1:]
-    if len(data) < min_rows:
-        raise DataFileError(f"{name}: needs at least {min_rows} data rows, found {len(data)}")
-    columns: dict[str, np.ndarray] = {}
-    for col, j in index.items():
-        values = np.empty(len(data))
-        for i, row in enumerate(data):
-            lineno = body[i + 1][0]
-            cell = row[j].strip() if j < len(row) else ""
-            if cell == "" and col in allow_nan:
-                values[i] = math.nan
-                continue
-            try:
-                v = float(cell)
-            except ValueError:
-                shown = cell if cell else "(empty)"
-                raise DataFileError(
-                    f"{name}: column '{col}', line {lineno}: '{shown}' is not a number"
-                ) from None
-            if not math.isfinite(v):
-                raise DataFileError(
-                    f"{name}: column '{col}', line {lineno}: '{cell}' is not a finite number"
-                )
-            values[i] = v
-        columns[col] = values
+    index = _column_index(name, [h.strip() for h in rows[0]], required, optional)
+    data, linenos = rows[1:], [n for n, _ in body[1:]]
+    if len(data) < MIN_ROWS:
+        raise DataFileError(f"{name}: needs at least {MIN_ROWS} data rows, found {len(data)}")
+    columns = {col: _parse_column(name, col, j, data, linenos, col in allow_nan)
+               for col, j in index.items()}
     if increasing is not None:
-        x = columns[increasing]
-        d = np.diff(x)
-        if allow_reversed and np.all(d < 0):
-            columns = {k: v[::-1].copy() for k, v in columns.items()}
-        elif not np.all(d > 0):
-            bad = int(np.argmax(d <= 0)) + 1
-            lineno = body[bad + 1][0]
-            raise DataFileError(
-                f"{name}: column '{increasing}', line {lineno}: values must be strictly "
-                f"{'monotonic' if allow_reversed else 'increasing'} "
-                f"({x[bad - 1]:g} then {x[bad]:g})"
-            )
+        columns = _ordered(name, columns, increasing, linenos, allow_reversed)
     for v in columns.values():
         v.setflags(write=False)
     return NumericTable(name, MappingProxyType(metadata), MappingProxyType(columns))

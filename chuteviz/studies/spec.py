@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from chuteviz.case import Case, CaseError, load_case
+from chuteviz.case import Case, CaseError, load_case, parse_assignment
 from chuteviz.errors import ChutevizError
 from chuteviz.studies.case_metrics import MetricSettings
 
@@ -81,10 +81,6 @@ class SweepSpec:
         """Every grid and zip key with its values."""
         return {**self.grid, **self.zipped}
 
-    @property
-    def parameter_keys(self) -> list[str]:
-        return list(self.swept) + [d.key for d in self.dispersions]
-
     def grid_points(self) -> list[dict[str, Any]]:
         """The full factorial of ``grid``, each crossed with every row of ``zip``."""
         rows = [dict(zip(self.zipped, vals)) for vals in zip(*self.zipped.values())] or [{}]
@@ -122,137 +118,163 @@ def _number(value, where: str) -> float:
     return float(value)
 
 
-def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpec:
-    """Read and check a sweep file.
+class _Reader:
+    """Raises one-line errors naming the file and the key."""
 
-    ``overrides`` (``--set KEY=VALUE``) apply to the base case of every case.
+    def __init__(self, label: str):
+        self.label = label
 
-    Raises
-    ------
-    SweepError, CaseError
-        One line naming the file and the key.
-    """
-    from chuteviz.case import parse_assignment
+    def fail(self, key: str, problem: str):
+        raise SweepError(f"{self.label}: {key}: {problem}")
 
-    p = Path(path)
-    label = str(p)
-    try:
-        text = p.read_text()
-        data = tomllib.loads(text)
-    except OSError as e:
-        raise SweepError(f"{label}: cannot read: {e.strerror}") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SweepError(f"{label}: not valid TOML: {e}") from None
+    def unknown(self, where: str, keys, valid) -> None:
+        for k in keys:
+            if k not in valid:
+                self.fail(f"{where}{k}", f"unknown key; valid keys: {', '.join(sorted(valid))}")
 
-    def fail(key, problem):
-        raise SweepError(f"{label}: {key}: {problem}")
+    def count(self, key: str, value) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            self.fail(key, f"must be a non-negative integer (got {value!r})")
+        return value
 
-    for k in data:
-        if k not in _TOP:
-            fail(k, f"unknown key; valid keys: {', '.join(sorted(_TOP))}")
-    base = data.get("base")
-    if not isinstance(base, str):
-        fail("base", "required: a preset name or a case file path")
-    if (p.parent / base).is_file():
-        base = str((p.parent / base).resolve())
-    seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        fail("seed", f"must be a non-negative integer (got {seed!r})")
-    fixed = dict(data.get("set", {}))
-    for s in overrides or []:
-        k, v = parse_assignment(s)
-        fixed[k] = v
 
+def _swept(r: _Reader, data: dict) -> tuple[dict[str, list], dict[str, list]]:
+    """The [grid] and [zip] tables: every key an array of at least one value."""
     tables = {}
     for section in ("grid", "zip"):
         tables[section] = {}
         for k, v in dict(data.get(section, {})).items():
             if not isinstance(v, list):
-                fail(f"{section}.{k}", "must be an array of values")
+                r.fail(f"{section}.{k}", "must be an array of values")
             if not v:
-                fail(f"{section}.{k}", "is empty; give at least one value")
+                r.fail(f"{section}.{k}", "is empty; give at least one value")
             tables[section][k] = v
     grid, zipped = tables["grid"], tables["zip"]
     if len({len(v) for v in zipped.values()}) > 1:
-        fail("zip", "every array must have the same length (they are taken together, row by "
-                    "row); use [grid] for a full factorial")
+        r.fail("zip", "every array must have the same length (they are taken together, row by "
+                      "row); use [grid] for a full factorial")
     if set(grid) & set(zipped):
-        fail("zip", f"{sorted(set(grid) & set(zipped))[0]} is in both [grid] and [zip]")
+        r.fail("zip", f"{sorted(set(grid) & set(zipped))[0]} is in both [grid] and [zip]")
+    return grid, zipped
 
+
+#: The parameters each distribution takes (besides ``distribution``).
+_PARAMETERS = {"normal": {"mean", "std"}, "uniform": {"low", "high"},
+               "truncated-normal": {"mean", "std", "low", "high"}}
+
+
+def _dispersion(r: _Reader, key: str, d) -> Dispersion:
+    where = f"monte_carlo.dispersions.{key}"
+    if not isinstance(d, dict):
+        r.fail(where, 'must be a table such as { distribution = "normal", mean = 1, std = 0.1 }')
+    dist = d.get("distribution")
+    if dist not in DISTRIBUTIONS:
+        r.fail(f"{where}.distribution",
+               f"must be one of {', '.join(DISTRIBUTIONS)} (got {dist!r})")
+    allowed = {"distribution"} | _PARAMETERS[dist]
+    for kk in d:
+        if kk not in allowed:
+            r.fail(f"{where}.{kk}", f"unknown for {dist}; valid: {', '.join(sorted(allowed))}")
+    kw = {kk: _number(vv, f"{r.label}: {where}.{kk}") for kk, vv in d.items()
+          if kk != "distribution"}
+    missing = _PARAMETERS[dist] - set(kw)
+    if missing:
+        r.fail(where, f"{dist} needs {', '.join(sorted(missing))}")
+    if "std" in kw and not kw["std"] > 0:
+        r.fail(f"{where}.std", f"the spread must be > 0 (got {kw['std']:g})")
+    if "low" in kw and not kw["low"] < kw["high"]:
+        r.fail(where, f"needs low < high (got {kw['low']:g}, {kw['high']:g})")
+    return Dispersion(key, dist, **kw)
+
+
+def _monte_carlo(r: _Reader, data: dict) -> tuple[int, tuple[Dispersion, ...]]:
     mc = dict(data.get("monte_carlo", {}))
     n = mc.pop("n", 0)
     disp_data = mc.pop("dispersions", {})
-    for k in mc:
-        fail(f"monte_carlo.{k}", "unknown key; valid keys: n, dispersions")
-    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-        fail("monte_carlo.n", f"must be a non-negative integer (got {n!r})")
+    r.unknown("monte_carlo.", mc, {"n", "dispersions"})  # n and dispersions are popped
+    r.count("monte_carlo.n", n)
     if disp_data and n == 0:
-        fail("monte_carlo.n", "dispersions need a number of draws n > 0")
-    disps = []
-    for k, d in disp_data.items():
-        where = f"monte_carlo.dispersions.{k}"
-        if not isinstance(d, dict):
-            fail(where, 'must be a table such as { distribution = "normal", mean = 1, '
-                        'std = 0.1 }')
-        dist = d.get("distribution")
-        if dist not in DISTRIBUTIONS:
-            fail(f"{where}.distribution",
-                 f"must be one of {', '.join(DISTRIBUTIONS)} (got {dist!r})")
-        allowed = {"distribution", "mean", "std"} if dist == "normal" else (
-            {"distribution", "low", "high"} if dist == "uniform"
-            else {"distribution", "mean", "std", "low", "high"})
-        for kk in d:
-            if kk not in allowed:
-                fail(f"{where}.{kk}", f"unknown for {dist}; valid: {', '.join(sorted(allowed))}")
-        kw = {kk: _number(vv, f"{where}.{kk}") for kk, vv in d.items() if kk != "distribution"}
-        missing = allowed - {"distribution"} - set(kw)
-        if missing:
-            fail(where, f"{dist} needs {', '.join(sorted(missing))}")
-        if "std" in kw and not kw["std"] > 0:
-            fail(f"{where}.std", f"the spread must be > 0 (got {kw['std']:g})")
-        if "low" in kw and not kw["low"] < kw["high"]:
-            fail(where, f"needs low < high (got {kw['low']:g}, {kw['high']:g})")
-        disps.append(Dispersion(k, dist, **kw))
-    if {**grid, **zipped}.keys() & {d.key for d in disps}:
-        fail("monte_carlo.dispersions", "a key cannot be both swept and dispersed")
+        r.fail("monte_carlo.n", "dispersions need a number of draws n > 0")
+    return n, tuple(_dispersion(r, k, d) for k, d in disp_data.items())
 
-    ms = dict(data.get("metrics", {}))
-    valid = set(MetricSettings.__dataclass_fields__)
-    for k in ms:
-        if k not in valid:
-            fail(f"metrics.{k}", f"unknown key; valid keys: {', '.join(sorted(valid))}")
-    settings = MetricSettings(**{k: _number(v, f"metrics.{k}") for k, v in ms.items()})
+
+def _output(r: _Reader, data: dict) -> tuple[bool, float]:
     out = dict(data.get("output", {}))
     for k in out:
         if k not in ("save_mcap", "mcap_rate_hz"):
-            fail(f"output.{k}", "unknown key; valid keys: save_mcap, mcap_rate_hz")
-    rate = _number(out.get("mcap_rate_hz", 2.0), "output.mcap_rate_hz")
+            r.fail(f"output.{k}", "unknown key; valid keys: save_mcap, mcap_rate_hz")
+    rate = _number(out.get("mcap_rate_hz", 2.0), f"{r.label}: output.mcap_rate_hz")
     if not rate > 0:
-        fail("output.mcap_rate_hz", "must be > 0")
+        r.fail("output.mcap_rate_hz", "must be > 0")
+    return bool(out.get("save_mcap", False)), rate
 
-    if overrides:  # part of the sweep's identity: a resumed sweep must use the same ones
-        text += "\n# chuteviz sweep --set overrides:\n" + "".join(f"# {s}\n" for s in overrides)
-    spec = SweepSpec(str(data.get("name", p.stem)), str(data.get("description", "")), base, seed,
-                     fixed, grid, zipped, n, tuple(disps), settings,
-                     bool(out.get("save_mcap", False)), rate, text)
-    # every key must be a valid case key: build the base with each grid value and a draw
-    rng = np.random.default_rng(0)
+
+def _check_case_keys(r: _Reader, spec: SweepSpec) -> None:
+    """Every key must be a valid case key: build the base with each grid value and a draw
+    (case.py's validation, so the two cannot disagree)."""
     try:
         spec.base_case()
     except CaseError as e:
-        raise SweepError(f"{label}: base case: {e}") from None
-    for section, table in (("grid", grid), ("zip", zipped)):
+        raise SweepError(f"{r.label}: base case: {e}") from None
+    for section, table in (("grid", spec.grid), ("zip", spec.zipped)):
         for k, vals in table.items():
             for v in vals:
                 try:
                     spec.base_case({k: v})
                 except CaseError as e:
                     what = k if "unknown key" in e.problem else f"{k} = {v!r}"
-                    raise SweepError(f"{label}: {section}.{what}: {e.problem}") from None
-    for d in disps:
+                    raise SweepError(f"{r.label}: {section}.{what}: {e.problem}") from None
+    rng = np.random.default_rng(0)
+    for d in spec.dispersions:
         try:
             spec.base_case({d.key: d.draw(rng)})
         except CaseError as e:
             if "unknown key" in e.problem or "no element" in e.problem or "must be a" in e.problem:
-                raise SweepError(f"{label}: monte_carlo.dispersions.{d.key}: {e.problem}") from None
+                raise SweepError(f"{r.label}: monte_carlo.dispersions.{d.key}: "
+                                 f"{e.problem}") from None
+
+
+def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpec:
+    """Read and check a sweep file.
+
+    ``overrides`` (``KEY=VALUE`` strings, as ``chuteviz sweep --set`` takes) apply to the base
+    case of every case.
+
+    Raises
+    ------
+    SweepError, CaseError
+        One line naming the file and the key.
+    """
+    p = Path(path)
+    r = _Reader(str(p))
+    try:
+        text = p.read_text()
+        data = tomllib.loads(text)
+    except OSError as e:
+        raise SweepError(f"{r.label}: cannot read: {e.strerror}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(f"{r.label}: not valid TOML: {e}") from None
+
+    r.unknown("", data, _TOP)
+    base = data.get("base")
+    if not isinstance(base, str):
+        r.fail("base", "required: a preset name or a case file path")
+    if (p.parent / base).is_file():
+        base = str((p.parent / base).resolve())
+    seed = r.count("seed", data.get("seed", 0))
+    fixed = dict(data.get("set", {}))
+    fixed.update(parse_assignment(s) for s in overrides or [])
+    grid, zipped = _swept(r, data)
+    n, disps = _monte_carlo(r, data)
+    if {**grid, **zipped}.keys() & {d.key for d in disps}:
+        r.fail("monte_carlo.dispersions", "a key cannot be both swept and dispersed")
+    ms = dict(data.get("metrics", {}))
+    r.unknown("metrics.", ms, set(MetricSettings.__dataclass_fields__))
+    settings = MetricSettings(**{k: _number(v, f"{r.label}: metrics.{k}") for k, v in ms.items()})
+    save_mcap, rate = _output(r, data)
+    if overrides:  # part of the sweep's identity: a resumed sweep must use the same ones
+        text += "\n# chuteviz sweep --set overrides:\n" + "".join(f"# {s}\n" for s in overrides)
+    spec = SweepSpec(str(data.get("name", p.stem)), str(data.get("description", "")), base, seed,
+                     fixed, grid, zipped, n, disps, settings, save_mcap, rate, text)
+    _check_case_keys(r, spec)
     return spec

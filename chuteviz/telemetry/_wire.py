@@ -10,9 +10,11 @@ schema, not only chuteviz's.
 from __future__ import annotations
 
 import numpy as np
+from mcap.opcode import Opcode
 from numba import njit
 
-MESSAGE_OPCODE = 0x05
+MESSAGE_OPCODE = int(Opcode.MESSAGE)
+MESSAGE_INDEX_OPCODE = int(Opcode.MESSAGE_INDEX)
 RECORD_HEADER = 31  # opcode 1 + length 8 + channel 2 + sequence 4 + log time 8 + publish 8
 
 
@@ -83,7 +85,7 @@ def encode_block(block, epoch_ns, seq, ch_ids, ch_nf, f_rows, f_scale, tf_id, tf
     f_rows, f_scale : (sum nf,) int64, float64
         Row in ``block`` and scale of every field, channel after channel.
     tf_id : int
-        Channel id of /tf.
+        Channel id of /tf; negative for a log without /tf (``index`` then has nch rows).
     tf_rows : (nframes, 3) int64; rot_rows : (4,) int64
         Rows of each frame's translation and of the shared quaternion (x, y, z, w).
     names : (nframes + 1, 16) uint8; name_lens : (nframes + 1,) int64
@@ -121,6 +123,8 @@ def encode_block(block, epoch_ns, seq, ch_ids, ch_nf, f_rows, f_scale, tf_id, tf
                 p = _put_double(out, p + 1, block[f_rows[fo + k], i] * f_scale[fo + k], dbl,
                                 dbits)
             fo += nf
+        if tf_id < 0:
+            continue
         # /tf: foxglove.FrameTransforms { repeated FrameTransform transforms = 1; }
         sec = lt // np.uint64(1000000000)
         nsec = lt - sec * np.uint64(1000000000)
@@ -172,11 +176,11 @@ def encode_block(block, epoch_ns, seq, ch_ids, ch_nf, f_rows, f_scale, tf_id, tf
 
 @njit(cache=True, nogil=True)
 def message_indexes(index, n, ids, out):
-    """MCAP MessageIndex records (opcode 0x07) for ``index[c, :n]`` with channel ``ids[c]``.
+    """MCAP MessageIndex records for ``index[c, :n]`` with channel ``ids[c]``.
     Returns the bytes written; record c starts at c * (15 + 16 n)."""
     p = 0
     for c in range(ids.shape[0]):
-        out[p] = 0x07
+        out[p] = MESSAGE_INDEX_OPCODE
         p = _put_u64(out, p + 1, np.uint64(6 + 16 * n))
         out[p] = ids[c] & 0xFF
         out[p + 1] = (ids[c] >> 8) & 0xFF
@@ -190,10 +194,12 @@ def message_indexes(index, n, ids, out):
     return p
 
 
-def bound(n_samples: int, n_fields_total: int, n_channels: int, n_frames: int) -> int:
-    """Upper bound on the bytes :func:`encode_block` writes for ``n_samples``."""
+def bound(n_samples: int, n_fields_total: int, n_channels: int, n_frames: int | None) -> int:
+    """Upper bound on the bytes :func:`encode_block` writes for ``n_samples`` (``n_frames``
+    None: no /tf channel)."""
     custom = RECORD_HEADER * n_channels + 9 * (n_fields_total + n_channels)
-    tf = RECORD_HEADER + n_frames * (3 + 2 + 20 + 2 + 16 + 2 + 16 + 29 + 38)
+    tf = 0 if n_frames is None else \
+        RECORD_HEADER + n_frames * (3 + 2 + 20 + 2 + 16 + 2 + 16 + 29 + 38)
     return n_samples * (custom + tf)
 
 

@@ -3,7 +3,7 @@
 The file is parsed record by record. A record that runs past the end of the file, or a chunk
 whose CRC does not match, marks the file as truncated; everything before it is returned.
 Field numbers come from the schemas embedded in the file, matched by field name, so any
-valid protobuf encoding of the chuteviz.v1 messages reads back, not only chuteviz's own.
+valid protobuf encoding of the chuteviz.v2 (or v1) messages reads back, not only chuteviz's own.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from mcap.opcode import Opcode
 
 from chuteviz.case import case_from_dict
 from chuteviz.errors import ChutevizError
@@ -61,10 +62,6 @@ class Scan:
     msg_offset: np.ndarray = field(default=None, repr=False)
     msg_length: np.ndarray = field(default=None, repr=False)
 
-    @property
-    def truncated(self) -> bool:
-        return not self.complete
-
 
 def _u(fmt, buf, p):
     return struct.unpack_from(fmt, buf, p)
@@ -102,18 +99,91 @@ def _decompress(kind: str, data: bytes, size: int) -> bytes:
 
 
 def _schema_or_channel(buf, p, op, scan: Scan):
-    if op == 0x03:
+    if op == Opcode.SCHEMA:
         (sid,) = _u("<H", buf, p)
         name, q = _string(buf, p + 2)
         enc, q = _string(buf, q)
         (n,) = _u("<I", buf, q)
         scan.schemas.setdefault(sid, (name, enc, bytes(buf[q + 4:q + 4 + n])))
-    elif op == 0x04:
+    elif op == Opcode.CHANNEL:
         cid, sid = _u("<HH", buf, p)
         topic, q = _string(buf, p + 4)
         enc, q = _string(buf, q)
         meta, _ = _string_map(buf, q)
         scan.channels.setdefault(cid, _Chan(cid, topic, enc, sid, meta))
+
+
+# Record handlers of :func:`scan`: (buffer, body offset, body length, record offset, scan,
+# message parts) -> None. Message parts collect (data, channel, log time, offset, length).
+
+def _on_header(buf, body, length, at, out, parts):
+    _, q = _string(buf, body)
+    out.library, _ = _string(buf, q)
+
+
+def _on_schema_or_channel(buf, body, length, at, out, parts):
+    _schema_or_channel(buf, body, buf[at], out)
+
+
+def _on_chunk(buf, body, length, at, out, parts):
+    """Decompress and check a chunk; index its messages, read its schemas and channels."""
+    start, end, usize, crc = _u("<QQQI", buf, body)
+    kind, q = _string(buf, body + 28)
+    (clen,) = _u("<Q", buf, q)
+    data = bytes(buf[q + 8:q + 8 + clen])
+    try:
+        records = _decompress(kind, data, usize)
+        ok = len(records) == usize and (crc == 0 or zlib.crc32(records) == crc)
+    except McapError:
+        raise
+    except Exception:
+        ok = False
+    if not ok:
+        out.bad_chunks += 1
+        out.problem = f"a chunk at byte {at} is damaged (CRC or size mismatch)"
+        return
+    out.chunks += 1
+    out.compression.add(kind or "none")
+    rb = np.frombuffer(records, dtype=np.uint8)
+    cap = len(records) // 31 + 1
+    ch = np.empty(cap, np.int64)
+    lt = np.empty(cap, np.uint64)
+    off = np.empty(cap, np.int64)
+    ln = np.empty(cap, np.int64)
+    other = np.empty(cap, np.int64)
+    nm, no, _ = _wire.scan_records(rb, 0, len(records), ch, lt, off, ln, other)
+    for k in range(no):
+        o = int(other[k])
+        op2, _ = _u("<BQ", records, o)
+        if op2 in (Opcode.SCHEMA, Opcode.CHANNEL):
+            _schema_or_channel(memoryview(records), o + 9, op2, out)
+    parts.append((rb, ch[:nm], lt[:nm], off[:nm], ln[:nm]))
+
+
+def _on_message(buf, body, length, at, out, parts):
+    """A message outside any chunk."""
+    cid, _seq, lt_ = _u("<HIQ", buf, body)
+    parts.append((np.frombuffer(buf.obj, dtype=np.uint8), np.array([cid]),
+                  np.array([lt_], np.uint64), np.array([body + 22]), np.array([length - 22])))
+
+
+def _on_metadata(buf, body, length, at, out, parts):
+    name, q = _string(buf, body)
+    meta, _ = _string_map(buf, q)
+    out.metadata[name] = meta
+
+
+def _on_attachment(buf, body, length, at, out, parts):
+    name, q = _string(buf, body + 16)  # after log and create time
+    _media, q = _string(buf, q)
+    (dlen,) = _u("<Q", buf, q)
+    out.attachments[name] = bytes(buf[q + 8:q + 8 + dlen])
+
+
+_HANDLERS = {Opcode.HEADER: _on_header, Opcode.SCHEMA: _on_schema_or_channel,
+             Opcode.CHANNEL: _on_schema_or_channel, Opcode.CHUNK: _on_chunk,
+             Opcode.MESSAGE: _on_message, Opcode.METADATA: _on_metadata,
+             Opcode.ATTACHMENT: _on_attachment}
 
 
 def scan(path: str | Path) -> Scan:
@@ -127,7 +197,6 @@ def scan(path: str | Path) -> Scan:
     out = Scan(str(p_), len(raw))
     if len(raw) < 8 or raw[:8] != MAGIC:
         raise McapError(f"{p_}: not an MCAP file (it does not start with the MCAP magic bytes)")
-    np_buf = np.frombuffer(raw, dtype=np.uint8)
     parts = []
     p = 8
     n = len(raw)
@@ -140,63 +209,20 @@ def scan(path: str | Path) -> Scan:
         if body + length > n:
             out.problem = f"the last record (at byte {p}) is cut short"
             break
-        if op == 0x01:
-            _, q = _string(buf, body)
-            out.library, _ = _string(buf, q)
-        elif op in (0x03, 0x04):
-            _schema_or_channel(buf, body, op, out)
-        elif op == 0x06:
-            start, end, usize, crc = _u("<QQQI", buf, body)
-            kind, q = _string(buf, body + 28)
-            (clen,) = _u("<Q", buf, q)
-            data = bytes(buf[q + 8:q + 8 + clen])
-            try:
-                records = _decompress(kind, data, usize)
-                ok = len(records) == usize and (crc == 0 or zlib.crc32(records) == crc)
-            except McapError:
-                raise
-            except Exception:
-                ok = False
-            if not ok:
-                out.bad_chunks += 1
-                out.problem = f"a chunk at byte {p} is damaged (CRC or size mismatch)"
-            else:
-                out.chunks += 1
-                out.compression.add(kind or "none")
-                rb = np.frombuffer(records, dtype=np.uint8)
-                cap = len(records) // 31 + 1
-                ch = np.empty(cap, np.int64)
-                lt = np.empty(cap, np.uint64)
-                off = np.empty(cap, np.int64)
-                ln = np.empty(cap, np.int64)
-                other = np.empty(cap, np.int64)
-                nm, no, complete = _wire.scan_records(rb, 0, len(records), ch, lt, off, ln, other)
-                for k in range(no):
-                    o = int(other[k])
-                    op2, _len2 = _u("<BQ", records, o)
-                    if op2 in (0x03, 0x04):
-                        _schema_or_channel(memoryview(records), o + 9, op2, out)
-                parts.append((rb, ch[:nm], lt[:nm], off[:nm], ln[:nm]))
-        elif op == 0x05:  # an unchunked message
-            cid, _seq, lt_ = _u("<HIQ", buf, body)
-            parts.append((np_buf, np.array([cid]), np.array([lt_], np.uint64),
-                          np.array([body + 22]), np.array([length - 22])))
-        elif op == 0x0C:
-            name, q = _string(buf, body)
-            meta, _ = _string_map(buf, q)
-            out.metadata[name] = meta
-        elif op == 0x09:
-            _lt, _ct = _u("<QQ", buf, body)
-            name, q = _string(buf, body + 16)
-            _media, q = _string(buf, q)
-            (dlen,) = _u("<Q", buf, q)
-            out.attachments[name] = bytes(buf[q + 8:q + 8 + dlen])
-        elif op == 0x02:  # footer
+        if op == Opcode.FOOTER:
             out.complete = raw[body + length:body + length + 8] == MAGIC and not out.bad_chunks
             if not out.complete and not out.problem:
                 out.problem = "the footer is not followed by the closing magic bytes"
             break
+        handler = _HANDLERS.get(op)
+        if handler is not None:
+            handler(buf, body, length, p, out, parts)
         p = body + length
+    return _with_messages(out, parts)
+
+
+def _with_messages(out: Scan, parts: list) -> Scan:
+    """The scan with every message part joined into one buffer and one message table."""
     bases = np.cumsum([0] + [len(part[0]) for part in parts])
     out.data = np.concatenate([part[0] for part in parts]) if parts else np.zeros(0, np.uint8)
     out.msg_channel = np.concatenate([part[1] for part in parts] or [np.zeros(0, np.int64)])

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+from mcap.opcode import Opcode
 
 from chuteviz import __version__
 from chuteviz.case import Case, epoch_ns
@@ -47,29 +48,44 @@ def _compressor(name: str):
 
 
 class _Layout:
-    """Arrays that tell the encoder which trajectory rows go into which fields."""
+    """Which channels a log has, and the arrays that tell the encoder which rows of a block
+    go into which fields. The default is a run log: every channel of ``chm.CHANNELS`` from
+    trajectory columns, plus ``/tf``."""
 
-    def __init__(self):
-        chans = chm.CHANNELS
-        self.n_custom = len(chans)
-        self.tf_id = self.n_custom + 1
+    def __init__(self, channels=chm.CHANNELS, schema: bytes | None = None,
+                 columns=COLUMNS, tf: bool = True):
+        index = {name: i for i, name in enumerate(columns)}
+        self.channels = tuple(channels)
+        self.schema = chm.custom_schema_bytes() if schema is None else schema
+        self.n_custom = len(self.channels)
+        self.tf_id = self.n_custom + 1 if tf else -1
         self.ch_ids = np.arange(1, self.n_custom + 1, dtype=np.int64)
-        self.ch_nf = np.array([len(c.fields) for c in chans], dtype=np.int64)
-        self.f_rows = np.array([_COLUMN_INDEX[f.column] for c in chans for f in c.fields],
+        self.ch_nf = np.array([len(c.fields) for c in self.channels], dtype=np.int64)
+        self.f_rows = np.array([index[f.column] for c in self.channels for f in c.fields],
                                dtype=np.int64)
-        self.f_scale = np.array([f.scale for c in chans for f in c.fields], dtype=np.float64)
-        self.tf_rows = np.array([[_COLUMN_INDEX[c] for c in cols] for _, cols in chm.TF_FRAMES],
-                                dtype=np.int64)
-        self.rot_rows = np.array([_COLUMN_INDEX[c] for c in chm.TF_ROTATION], dtype=np.int64)
-        frames = [chm.TF_PARENT] + [name for name, _ in chm.TF_FRAMES]
-        self.names = np.zeros((len(frames), 16), dtype=np.uint8)
-        self.name_lens = np.zeros(len(frames), dtype=np.int64)
-        for k, name in enumerate(frames):
+        self.f_scale = np.array([f.scale for c in self.channels for f in c.fields],
+                                dtype=np.float64)
+        frames = chm.TF_FRAMES if tf else ()
+        self.tf_rows = np.array([[index[c] for c in cols] for _, cols in frames],
+                                dtype=np.int64).reshape(len(frames), 3)
+        self.rot_rows = np.array([index[c] for c in chm.TF_ROTATION] if tf else [0, 0, 0, 0],
+                                 dtype=np.int64)
+        names = [chm.TF_PARENT] + [name for name, _ in frames]
+        self.names = np.zeros((len(names), 16), dtype=np.uint8)
+        self.name_lens = np.zeros(len(names), dtype=np.int64)
+        for k, name in enumerate(names):
             b = name.encode()
             self.names[k, :len(b)] = np.frombuffer(b, dtype=np.uint8)
             self.name_lens[k] = len(b)
-        self.per_sample = _wire.bound(1, len(self.f_rows), self.n_custom, len(chm.TF_FRAMES))
-        self.all_ids = np.append(self.ch_ids, self.tf_id).astype(np.int64)
+        self.per_sample = _wire.bound(1, len(self.f_rows), self.n_custom,
+                                      len(frames) if tf else None)
+        self.all_ids = (np.append(self.ch_ids, self.tf_id) if tf else self.ch_ids).astype(np.int64)
+
+    @classmethod
+    def modes(cls) -> "_Layout":
+        """``/chute/modes`` alone, from blocks whose rows are ``t_s`` then the fields."""
+        return cls((chm.MODES,), chm.modes_schema_bytes(),
+                   ["time_s"] + [f.column for f in chm.MODES.fields], tf=False)
 
 
 def _record(opcode: int, body: bytes) -> bytes:
@@ -87,7 +103,11 @@ def _string_map(d: Mapping[str, str]) -> bytes:
 
 
 class McapWriter:
-    """A simulation sink that writes the chuteviz.v1 telemetry of a run to ``path``.
+    """A simulation sink that writes the chuteviz.v2 telemetry of a run to ``path``.
+
+    As a sink it is ``open`` (the run's case and metadata), ``write`` per block, ``close``.
+    Underneath, any log (``modes.mcap`` too) is ``start``, ``add_metadata``, ``write_block``
+    and ``finish``: the one MCAP writer of chuteviz.
 
     Parameters
     ----------
@@ -102,21 +122,21 @@ class McapWriter:
     """
 
     def __init__(self, path: str | Path, *, overwrite: bool = False, compression: str = "lz4",
-                 attachments: Mapping[str, bytes] | None = None):
+                 attachments: Mapping[str, bytes] | None = None, _layout: _Layout | None = None):
         self.path = Path(path)
         self.overwrite = overwrite
         self.compression = compression
         self._compress = _compressor(compression)
         self._extra = dict(attachments or {})
-        self._layout = _Layout()
+        self._layout = _layout or _Layout()
         self._file = None
         self._pos = 0
         self._chunk_indexes: list[tuple] = []
         self._metadata_indexes: list[tuple[int, int, str]] = []
         self._attachment_indexes: list[tuple] = []
-        self._seq = np.zeros(self._layout.n_custom + 1, dtype=np.int64)
+        self._seq = np.zeros(len(self._layout.all_ids), dtype=np.int64)
         self._buf = np.empty(0, dtype=np.uint8)
-        self._index = np.empty((self._layout.n_custom + 1, 0, 2), dtype=np.uint64)
+        self._index = np.empty((len(self._layout.all_ids), 0, 2), dtype=np.uint64)
         self._idx = np.empty(0, dtype=np.uint8)
         self._n_messages = 0
         self._t_first = None
@@ -132,20 +152,22 @@ class McapWriter:
         return offset
 
     def _metadata(self, name: str, values: Mapping[str, str]) -> None:
-        rec = _record(0x0C, _string(name) + _string_map({k: str(v) for k, v in values.items()}))
+        rec = _record(Opcode.METADATA, _string(name) + _string_map({k: str(v) for k, v in values.items()}))
         self._metadata_indexes.append((self._write(rec), len(rec), name))
 
     def _attachment(self, name: str, media_type: str, data: bytes, log_time: int) -> None:
         body = (struct.pack("<QQ", log_time, log_time) + _string(name) + _string(media_type)
                 + struct.pack("<Q", len(data)) + data)
         crc = zlib.crc32(body)
-        rec = _record(0x09, body + struct.pack("<I", crc))
+        rec = _record(Opcode.ATTACHMENT, body + struct.pack("<I", crc))
         offset = self._write(rec)
         self._attachment_indexes.append((offset, len(rec), log_time, log_time, len(data), name,
                                          media_type))
 
-    # -- sink protocol -------------------------------------------------------------------
-    def open(self, case: Case, info: Mapping[str, Any]) -> None:
+    # -- a log's life: start, add_metadata, write_block, finish ------------------------
+    def start(self, epoch_ns: int) -> None:
+        """Create the file and write the header, the schemas and the channels (outside any
+        chunk, so that a truncated file still describes itself)."""
         if self.path.exists() and not self.overwrite:
             raise OutputExistsError(self.path)
         try:
@@ -153,31 +175,38 @@ class McapWriter:
             self._file = open(self.path, "wb")
         except OSError as e:
             raise ChutevizError(f"cannot write {self.path}: {e.strerror}") from None
-        self._epoch_ns = epoch_ns(case.epoch_utc)
+        self._epoch_ns = epoch_ns
         self._write(MAGIC)
-        self._write(_record(0x01, _string("") + _string(f"chuteviz {__version__}")))
-        # schemas and channels first, outside chunks: a truncated file still describes itself
-        custom = chm.custom_schema_bytes()
+        self._write(_record(Opcode.HEADER, _string("") + _string(f"chuteviz {__version__}")))
+        L = self._layout
         self._schemas = []
         self._channels = []
-        for i, ch in enumerate(chm.CHANNELS, start=1):
-            self._schemas.append(_record(0x03, struct.pack("<H", i) + _string(ch.schema_name)
-                                         + _string("protobuf") + struct.pack("<I", len(custom))
-                                         + custom))
-            units = {f.name: f.unit for f in ch.fields}
-            self._channels.append(_record(0x04, struct.pack("<HH", i, i) + _string(ch.topic)
-                                          + _string("protobuf")
-                                          + _string_map({"units": ",".join(
-                                              f"{k}={v}" for k, v in units.items())})))
-        tf = chm.tf_schema_bytes()
-        tf_id = self._layout.tf_id
-        self._schemas.append(_record(0x03, struct.pack("<H", tf_id) + _string(chm.TF_SCHEMA)
-                                     + _string("protobuf") + struct.pack("<I", len(tf)) + tf))
-        self._channels.append(_record(0x04, struct.pack("<HH", tf_id, tf_id)
-                                      + _string(chm.TF_TOPIC) + _string("protobuf")
-                                      + _string_map({})))
+        for i, ch in zip(L.ch_ids.tolist(), L.channels):
+            self._schemas.append(_record(Opcode.SCHEMA, struct.pack("<H", i)
+                                         + _string(ch.schema_name) + _string("protobuf")
+                                         + struct.pack("<I", len(L.schema)) + L.schema))
+            units = ",".join(f"{f.name}={f.unit}" for f in ch.fields)
+            self._channels.append(_record(Opcode.CHANNEL, struct.pack("<HH", i, i)
+                                          + _string(ch.topic) + _string("protobuf")
+                                          + _string_map({"units": units})))
+        if L.tf_id >= 0:
+            tf = chm.tf_schema_bytes()
+            self._schemas.append(_record(Opcode.SCHEMA, struct.pack("<H", L.tf_id)
+                                         + _string(chm.TF_SCHEMA) + _string("protobuf")
+                                         + struct.pack("<I", len(tf)) + tf))
+            self._channels.append(_record(Opcode.CHANNEL, struct.pack("<HH", L.tf_id, L.tf_id)
+                                          + _string(chm.TF_TOPIC) + _string("protobuf")
+                                          + _string_map({})))
         for rec in self._schemas + self._channels:
             self._write(rec)
+
+    def add_metadata(self, name: str, values: Mapping[str, Any]) -> None:
+        """A metadata record (values as strings)."""
+        self._metadata(name, values)
+
+    # -- sink protocol -------------------------------------------------------------------
+    def open(self, case: Case, info: Mapping[str, Any]) -> None:
+        self.start(epoch_ns(case.epoch_utc))
         self._metadata("chuteviz", {
             "schema": chm.PACKAGE, "version": __version__, "equations": case.equations,
             "case_name": case.name, "epoch_utc": case.epoch_utc,
@@ -198,18 +227,22 @@ class McapWriter:
         self._file.flush()
 
     def write(self, block: SampleBlock) -> None:
+        self.write_block(block.array)
+
+    def write_block(self, arr: np.ndarray) -> None:
+        """One chunk of messages from a (rows, n) float64 block in the layout's row order
+        (row 0 the time [s])."""
         t0 = time.perf_counter()
-        arr = block.array
         n = arr.shape[1]
         L = self._layout
         if len(self._buf) < n * L.per_sample:
             self._buf = np.empty(2 * n * L.per_sample, dtype=np.uint8)
-            self._index = np.empty((L.n_custom + 1, 2 * n, 2), dtype=np.uint64)
+            self._index = np.empty((len(L.all_ids), 2 * n, 2), dtype=np.uint64)
         nbytes = _wire.encode_block(arr, self._epoch_ns, self._seq, L.ch_ids, L.ch_nf, L.f_rows,
                                     L.f_scale, L.tf_id, L.tf_rows, L.rot_rows, L.names,
                                     L.name_lens, self._buf, self._index)
         start, end = int(self._index[0, 0, 0]), int(self._index[0, n - 1, 0])
-        self._n_messages += n * (L.n_custom + 1)
+        self._n_messages += n * len(L.all_ids)
         if self._t_first is None:
             self._t_first = start
         self._t_last = end
@@ -225,7 +258,7 @@ class McapWriter:
                      end: int) -> None:
         compressed = self._compress(records)
         kind = self.compression.encode()
-        head = struct.pack(f"<BQQQQII{len(kind)}sQ", 0x06, 40 + len(kind) + len(compressed),
+        head = struct.pack(f"<BQQQQII{len(kind)}sQ", Opcode.CHUNK, 40 + len(kind) + len(compressed),
                            start, end, len(records), zlib.crc32(records), len(kind), kind,
                            len(compressed))
         ids = self._layout.all_ids
@@ -250,14 +283,18 @@ class McapWriter:
             st = trajectory.solver
             run.update(steps=st.steps, rejected_steps=st.rejected_steps,
                        rhs_evaluations=st.rhs_evaluations, wall_time_s=f"{st.wall_time_s:.6f}")
+        self.finish(run)
+
+    def finish(self, run: Mapping[str, Any]) -> None:
+        """The ``run`` metadata (how it ended), the summary section and the footer."""
         self._metadata("run", run)
-        self._write(_record(0x0F, struct.pack("<I", 0)))  # DataEnd, no data-section CRC
+        self._write(_record(Opcode.DATA_END, struct.pack("<I", 0)))  # no data-section CRC
         self._write_summary()
         self._file.close()
         self._file = None
 
     def _chunk_index_records(self) -> bytes:
-        """All ChunkIndex records (opcode 0x08) at once: with a fixed channel set and
+        """All ChunkIndex records at once: with a fixed channel set and
         compression they have one fixed layout, so they are one packed numpy array."""
         ids = self._layout.all_ids
         kind = self.compression.encode()
@@ -270,7 +307,7 @@ class McapWriter:
         rec = np.zeros(len(self._chunk_indexes), dtype=np.dtype(fields))
         start, end, offset, length, each, nidx, csize, usize = (
             np.array(self._chunk_indexes, dtype=np.uint64).T)
-        rec["op"], rec["len"] = 0x08, rec.dtype.itemsize - 9
+        rec["op"], rec["len"] = Opcode.CHUNK_INDEX, rec.dtype.itemsize - 9
         rec["start"], rec["end"], rec["offset"], rec["length"] = start, end, offset, length
         rec["map_len"] = 10 * len(ids)
         for k, cid in enumerate(ids):  # message index k follows the chunk, each bytes apart
@@ -289,8 +326,8 @@ class McapWriter:
                 self._write(b"".join(records))
                 groups.append((opcode, start, self._pos - start))
 
-        group(0x03, self._schemas)
-        group(0x04, self._channels)
+        group(Opcode.SCHEMA, self._schemas)
+        group(Opcode.CHANNEL, self._channels)
         L = self._layout
         counts = {int(cid): int(self._seq[k]) for k, cid in enumerate(L.all_ids)}
         stats = (struct.pack("<QHIIIIQQ", self._n_messages, len(self._schemas),
@@ -299,18 +336,20 @@ class McapWriter:
                              self._t_first or 0, self._t_last)
                  + struct.pack("<I", 10 * len(counts))
                  + b"".join(struct.pack("<HQ", cid, n) for cid, n in counts.items()))
-        group(0x0B, [_record(0x0B, stats)])
+        group(Opcode.STATISTICS, [_record(Opcode.STATISTICS, stats)])
         if self._chunk_indexes:
-            group(0x08, [self._chunk_index_records()])
-        group(0x0A, [_record(0x0A, struct.pack("<QQQQQ", off, ln, lt, ct, size) + _string(name)
+            group(Opcode.CHUNK_INDEX, [self._chunk_index_records()])
+        group(Opcode.ATTACHMENT_INDEX, [_record(Opcode.ATTACHMENT_INDEX, struct.pack("<QQQQQ", off, ln, lt, ct, size) + _string(name)
                              + _string(media))
                      for off, ln, lt, ct, size, name, media in self._attachment_indexes])
-        group(0x0D, [_record(0x0D, struct.pack("<QQ", off, ln) + _string(name))
+        group(Opcode.METADATA_INDEX, [_record(Opcode.METADATA_INDEX, struct.pack("<QQ", off, ln)
+                                              + _string(name))
                      for off, ln, name in self._metadata_indexes])
         summary_offset_start = self._pos
-        self._write(b"".join(_record(0x0E, struct.pack("<BQQ", op, start, length))
+        self._write(b"".join(_record(Opcode.SUMMARY_OFFSET, struct.pack("<BQQ", op, start, length))
                              for op, start, length in groups))
-        self._write(_record(0x02, struct.pack("<QQI", summary_start, summary_offset_start, 0)))
+        self._write(_record(Opcode.FOOTER, struct.pack("<QQI", summary_start,
+                                                       summary_offset_start, 0)))
         self._write(MAGIC)
 
 
