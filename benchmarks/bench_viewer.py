@@ -54,14 +54,16 @@ def row_by_row(traj, style, vscale, n: int, path: Path) -> float:
         rec.log(f"/system/{name}/trace", rr.Points3D([can + style.tip_beyond_cp_m * axis],
                                                      radii=[-2.5]))
         rec.log(f"/system/{name}/wind", rr.Arrows3D(
-            origins=[can + [0, 0, 12]], vectors=[[c["wind_east_m_s"][i], c["wind_north_m_s"][i], 0]]))
+            origins=[can + [0, 0, 12]],
+            vectors=[[c["wind_east_m_s"][i], c["wind_north_m_s"][i], 0]]))
         w = cg / [1.0, 1.0, vscale]
         rec.log(f"/world/{name}/now", rr.Points3D([w], radii=[-6.0]))
         rec.log(f"/world/{name}/flown", rr.Points3D([w], radii=[-1.5], colors=[bands[i]]))
         for plot, (xc, yc) in (("angles", ("yaw_rad", "pitch_rad")),
                                ("rates", ("yaw_rate_rad_s", "pitch_rate_rad_s"))):
             xy = [c[xc][i] * DEG, -c[yc][i] * DEG]
-            rec.log(f"/phase/{plot}/{name}/trace", rr.Points2D([xy], radii=[-1.2], colors=[bands[i]]))
+            rec.log(f"/phase/{plot}/{name}/trace",
+                    rr.Points2D([xy], radii=[-1.2], colors=[bands[i]]))
             rec.log(f"/phase/{plot}/{name}/now", rr.Points2D([xy], radii=[-5.0]))
     rec.flush()
     rec.disconnect()

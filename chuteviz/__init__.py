@@ -20,8 +20,9 @@ described in docs/architecture.md.
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
+
+from chuteviz._lazy import lazy_attributes
 
 __version__ = "0.1.0"
 
@@ -55,18 +56,7 @@ __all__ = ["Case", "ChutevizError", "McapWriter", "Trajectory", "__version__", "
            "simulate", "stability_map", "stability_modes", "sweep", "write_mcap"]
 
 
-def __getattr__(name: str):
-    try:
-        module, attr = _API[name]
-    except KeyError:
-        raise AttributeError(f"module 'chuteviz' has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(module), attr)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_API))
+__getattr__, __dir__ = lazy_attributes(__name__, _API, globals())
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only

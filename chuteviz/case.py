@@ -98,7 +98,8 @@ class PayloadSpec:
 class CanopySpec:
     """The canopy (seed Table 1)."""
 
-    aero: str = _spec("dgb", None, "aerodynamic table: a preset (dgb, ringsail, trim15) or a CSV path")
+    aero: str = _spec("dgb", None,
+                      "aerodynamic table: a preset (dgb, ringsail, trim15) or a CSV path")
     mass_kg: float = _spec(150.0, _positive("kg"), "canopy mass m_c [kg] (Table 1)")
     diameter_m: float = _spec(33.5, _positive("m"), "nominal diameter D0 [m] (Table 1)")
     trailing_distance_m: float = _spec(60.0, _positive("m"),
@@ -230,16 +231,12 @@ class Case:
         return dumps_toml(case_to_dict(self))
 
 
-SECTIONS = {"payload": PayloadSpec, "canopy": CanopySpec, "initial": InitialSpec,
-            "wind": WindSpec, "resonance": ResonanceSpec, "solver": SolverSpec}
-
-
 # ------------------------------------------------------------------------------------------
 # building from plain data
 # ------------------------------------------------------------------------------------------
 
-def _coerce(value, tp, key):
-    origin = typing.get_origin(tp)
+def _coerce_scalar(value, tp, key):
+    """A TOML value as a float, int, bool or str field, or a one-line CaseError."""
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise CaseError(key, f"must be a number (got {type(value).__name__} {value!r})")
@@ -252,29 +249,38 @@ def _coerce(value, tp, key):
         if not isinstance(value, bool):
             raise CaseError(key, f"must be true or false (got {value!r})")
         return value
-    if tp is str:
-        if isinstance(value, dt.datetime):  # a TOML date-time, e.g. epoch_utc = 2026-06-01T14:30:00Z
-            value = value.isoformat().replace("+00:00", "Z")
-        if not isinstance(value, str):
-            raise CaseError(key, f"must be a string (got {type(value).__name__} {value!r})")
-        return value
-    if origin is tuple:
-        args = typing.get_args(tp)
-        if not isinstance(value, (list, tuple)):
-            raise CaseError(key, f"must be an array (got {type(value).__name__} {value!r})")
-        if len(args) == 2 and args[1] is Ellipsis:
-            inner = args[0]
-            if dataclasses.is_dataclass(inner):
-                out = []
-                for i, item in enumerate(value):
-                    if not isinstance(item, dict):
-                        raise CaseError(f"{key}[{i}]", "must be a table")
-                    out.append(_build(inner, item, f"{key}[{i}]"))
-                return tuple(out)
-            return tuple(_coerce(v, inner, f"{key}[{i}]") for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise CaseError(key, f"must have {len(args)} values (got {len(value)})")
-        return tuple(_coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+    # a TOML date-time, e.g. epoch_utc = 2026-06-01T14:30:00Z
+    if isinstance(value, dt.datetime):
+        value = value.isoformat().replace("+00:00", "Z")
+    if not isinstance(value, str):
+        raise CaseError(key, f"must be a string (got {type(value).__name__} {value!r})")
+    return value
+
+
+def _coerce_tuple(value, args, key):
+    """A TOML array as a ``tuple[X, ...]`` (of scalars or tables) or fixed-length field."""
+    if not isinstance(value, (list, tuple)):
+        raise CaseError(key, f"must be an array (got {type(value).__name__} {value!r})")
+    if len(args) == 2 and args[1] is Ellipsis:
+        inner = args[0]
+        if dataclasses.is_dataclass(inner):
+            out = []
+            for i, item in enumerate(value):
+                if not isinstance(item, dict):
+                    raise CaseError(f"{key}[{i}]", "must be a table")
+                out.append(_build(inner, item, f"{key}[{i}]"))
+            return tuple(out)
+        return tuple(_coerce(v, inner, f"{key}[{i}]") for i, v in enumerate(value))
+    if len(value) != len(args):
+        raise CaseError(key, f"must have {len(args)} values (got {len(value)})")
+    return tuple(_coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+
+
+def _coerce(value, tp, key):
+    if tp in (float, int, bool, str):
+        return _coerce_scalar(value, tp, key)
+    if typing.get_origin(tp) is tuple:
+        return _coerce_tuple(value, typing.get_args(tp), key)
     raise TypeError(f"unsupported field type {tp}")  # pragma: no cover - programming error
 
 
@@ -326,7 +332,8 @@ def _validate_case(case: Case) -> None:
             raise CaseError("wind.profile", "give either a profile file or an inline profile")
     for i, g in enumerate(w.gusts):
         if g.shape == "1-cosine" and not math.isfinite(g.duration_s):
-            raise CaseError(f"wind.gusts[{i}].duration_s", "a 1-cosine gust needs a finite duration")
+            raise CaseError(f"wind.gusts[{i}].duration_s",
+                            "a 1-cosine gust needs a finite duration")
         if w.gust_fluid_acceleration and g.shape == "step":
             raise CaseError(f"wind.gusts[{i}].shape", "a step gust has an infinite fluid "
                             "acceleration; use '1-cosine' with wind.gust_fluid_acceleration")

@@ -16,4 +16,5 @@ for form in ("consistent", "as-published"):
     s = traj.summary()
     low = traj.altitude_m < 10000.0
     print(f"{form:>12}: lands after {s.descent_time_s:7.1f} s at {s.impact_speed_m_s:5.2f} m/s; "
-          f"max alpha_tot below 10 km = {np.degrees(traj.total_angle_of_attack_rad[low]).max():8.3g} deg")
+          f"max alpha_tot below 10 km = "
+          f"{np.degrees(traj.total_angle_of_attack_rad[low]).max():8.3g} deg")

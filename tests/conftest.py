@@ -33,3 +33,11 @@ def four_significant_digits(ref: float) -> float:
     """Half a unit in the 4th significant digit of ``ref``: the tolerance of a value that
     agrees with ``ref`` 'to 4 significant digits'."""
     return 0.5 * 10.0 ** (np.floor(np.log10(abs(ref))) - 3)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Viewer and CLI tests start processes or render, so they count as slow too:
+    ``python -m pytest -m "not slow"`` is the fast, in-process physics tier."""
+    for item in items:
+        if item.get_closest_marker("viewer") or item.get_closest_marker("cli"):
+            item.add_marker(pytest.mark.slow)

@@ -12,8 +12,8 @@ from conftest import four_significant_digits
 from chuteviz.errors import AtmosphereRangeError, DataFileError
 from chuteviz.physics import atmosphere as atm
 
-# A copy of ../shared/reference/ussa1976.csv (the project's shared reference), kept here so the
-# suite runs from any checkout.
+# The US Standard Atmosphere 1976 (NOAA/NASA/USAF, 1976) every 5 km, 0-85 km; the file's
+# header says which columns are tabulated and which recomputed from the layer definitions.
 REFERENCE = Path(__file__).parent / "data" / "ussa1976.csv"
 
 
@@ -26,7 +26,7 @@ def _reference_rows():
 
 @pytest.mark.parametrize("row", _reference_rows(), ids=lambda r: f"{r['altitude_m']:.0f}m")
 def test_us1976_matches_standard_table_to_4_significant_digits(row):
-    """Reference: ../shared/reference/ussa1976.csv (the standard's table every 5 km).
+    """Reference: tests/data/ussa1976.csv (the standard's table every 5 km).
 
     Its temperature column is the molecular-scale temperature T_M (it says it was recomputed
     from the layer definitions): at 85 km T_M = 188.893 K while the kinetic temperature is
@@ -85,8 +85,9 @@ def test_mars_glenn_against_its_formulas(h):
 
 
 def test_mars_glenn_sample_values_and_range():
-    """Sample values (shared/notes/physics-reference.md section 4.1, computed from the GRC
-    formulas): rho(0) = 1.503e-2, rho(10 km) = 6.503e-3, rho(20 km) = 2.930e-3 kg/m^3."""
+    """Sample values computed by hand from the NASA Glenn Mars model
+    (https://www.grc.nasa.gov/WWW/k-12/BGP/atmosmrm.html): rho(0) = 1.503e-2,
+    rho(10 km) = 6.503e-3, rho(20 km) = 2.930e-3 kg/m^3, printed to 4 digits (hence 6e-4)."""
     s = atm.MarsGlenn()(np.array([0.0, 10000.0, 20000.0]))
     np.testing.assert_allclose(s.density_kg_m3, [1.503e-2, 6.503e-3, 2.930e-3], rtol=6e-4)
     with pytest.raises(AtmosphereRangeError, match="mars-glenn"):
@@ -127,7 +128,8 @@ def test_tabulated_profile_interpolates_and_refuses_extrapolation(tmp_path):
     s = model(h)
     path = tmp_path / "sounding.csv"
     lines = ["# source: USSA-1976 sampled every km", "altitude_m,temperature_k,pressure_pa"]
-    lines += [f"{a},{float(t)!r},{float(p)!r}" for a, t, p in zip(h, s.temperature_k, s.pressure_pa)]
+    lines += [f"{a},{float(t)!r},{float(p)!r}"
+              for a, t, p in zip(h, s.temperature_k, s.pressure_pa)]
     path.write_text("\n".join(lines) + "\n")
     tab = atm.TabulatedAtmosphere.from_csv(path, atm.AIR)
     mid = h[:-1] + 500.0

@@ -8,6 +8,8 @@ import sys
 import pytest
 from conftest import REPO
 
+pytestmark = pytest.mark.cli
+
 
 def run(*args, cwd=REPO):
     return subprocess.run([sys.executable, "-m", "chuteviz", *args], capture_output=True,

@@ -158,7 +158,8 @@ def test_gust_switches_on_at_its_onset_altitude_with_its_shape():
     assert traj.altitude_m[first] < 20000.0 <= traj.altitude_m[first - 1]
     # onset time from the two samples bracketing 20 km (linear in altitude, 0.05 s apart)
     h0, h1 = traj.altitude_m[first - 1], traj.altitude_m[first]
-    t0 = traj.time_s[first - 1] + (h0 - 20000.0) / (h0 - h1) * (traj.time_s[first] - traj.time_s[first - 1])
+    dt = traj.time_s[first] - traj.time_s[first - 1]
+    t0 = traj.time_s[first - 1] + (h0 - 20000.0) / (h0 - h1) * dt
     tau = traj.time_s[on] - t0
     expected = 12.5 * (1 - np.cos(2 * np.pi * tau / 10.0))
     np.testing.assert_allclose(speed[on], expected, atol=2e-3)  # 2 mm/s: onset time to ~1e-4 s
@@ -212,7 +213,8 @@ def test_optional_gust_fluid_acceleration_term_by_hand():
 
 def test_mars_descent_uses_mars_gravity_and_atmosphere(constant_atmosphere):
     """Mars: the GRC density along the trajectory matches the GRC formulas written here
-    (1e-5, the 5 m grid, outside the one cell at the fit's 7 km step). In a constant-density Mars table (rho = 0.01 kg/m^3) the settled
+    (1e-5, the 5 m grid, outside the one cell at the fit's 7 km step). In a constant-density
+    Mars table (rho = 0.01 kg/m^3) the settled
     descent rate is exactly sqrt(2 m_sys g / (rho S C_T(0))) with g = 3.711 m/s^2 (0.1%).
     (In the real GRC profile the system is still decelerating at 2 km: dV/dt ~ V^2 / 2H is
     4.5% of g there, so that quasi-steady formula would be 2% off.)"""
@@ -243,3 +245,20 @@ def test_system_drifts_with_a_steady_wind():
     np.testing.assert_allclose(traj.velocity_east_m_s[late], 10.0, rtol=5e-3)
     np.testing.assert_allclose(traj.velocity_north_m_s[late], 0.0, atol=1e-9)
     assert traj.cg_east_m[-1] > 10.0 * 0.9 * traj.time_s[-1]
+
+
+def test_kernel_output_slots_follow_the_column_names():
+    """The kernel copies the state and the aux quantities into its output row as blocks;
+    the names must be laid out the same way, and every slot written exactly once (a run's
+    columns are all finite at release, none left at the buffer's initial garbage)."""
+    from chuteviz.physics import dynamics as dyn
+    from chuteviz.physics.outputs import AUX_NAMES, OUTPUT_NAMES
+
+    assert OUTPUT_NAMES[dyn.O_AUX:dyn.O_AUX + dyn.NAUX] == AUX_NAMES
+    assert OUTPUT_NAMES[dyn.O_U:dyn.O_U + 5] == dyn.STATE_OUTPUTS
+    slots = [getattr(dyn, n) for n in dir(dyn) if n.startswith("O_") and n != "O_AUX"]
+    assert len(set(slots)) == len(slots)
+    assert len(OUTPUT_NAMES) == len(set(OUTPUT_NAMES)) == dyn.NOUT
+    traj = chuteviz.simulate(load_case("baseline", {"solver.max_time_s": 1.0}))
+    for name in OUTPUT_NAMES:
+        assert np.all(np.isfinite(traj[name])), name

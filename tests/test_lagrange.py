@@ -83,7 +83,7 @@ def lagrange_solution(t_eval):
                     rtol=1e-12, atol=1e-12)
     assert sol.success
     alpha = []
-    for x, z, beta, xd, zd, bd in sol.y.T:
+    for _x, _z, beta, xd, zd, bd in sol.y.T:
         rc_dot = np.array([xd + L * math.cos(beta) * bd, zd - L * math.sin(beta) * bd])
         alpha.append(canopy_force(rc_dot, beta)[1])
     cg_up = sol.y[1] + l_p * np.cos(sol.y[2])

@@ -16,7 +16,7 @@ from chuteviz.analysis import resonance as ra
 from chuteviz.analysis.metrics import resonance_bands
 from chuteviz.case import load_case
 from chuteviz.physics import shedding as resonance
-from chuteviz.simulation import resonance_inputs
+from chuteviz.simulation import atmosphere_for, resonance_inputs
 
 G_EARTH, G_MARS = 9.80665, 3.711
 
@@ -56,7 +56,7 @@ def test_frequencies_match_a_hand_calculation(preset, altitude, rho):
         g = G_MARS
     else:
         g = G_EARTH
-    atm = ra._atmosphere_on(case, np.array([altitude]), "map_altitude_m")
+    atm = atmosphere_for(case)(np.array([altitude]) + case.ground_elevation_m)
     assert float(atm.density_kg_m3[0]) == pytest.approx(rho, rel=5e-4)
     rho = float(atm.density_kg_m3[0])
     ins = resonance_inputs(case)
@@ -89,7 +89,8 @@ def test_margin_sign_and_zero_crossing():
     m = tr.frequency_margin_pct
     i = np.flatnonzero((m[:-1] > 0) & (m[1:] <= 0))[0]
     w = m[i] / (m[i] - m[i + 1])
-    fn = tr.natural_frequency_hz[i] + w * (tr.natural_frequency_hz[i + 1] - tr.natural_frequency_hz[i])
+    fn_i = tr.natural_frequency_hz
+    fn = fn_i[i] + w * (fn_i[i + 1] - fn_i[i])
     fp = tr.pvs_frequency_hz[i] + w * (tr.pvs_frequency_hz[i + 1] - tr.pvs_frequency_hz[i])
     assert abs(fp - fn) / fn < 1e-3
     assert 5000.0 < tr.altitude_m[i] < 12000.0  # measured 8.4 km
@@ -119,16 +120,16 @@ def test_map_contours_pass_through_independent_points(preset):
     sm, rm = ra.maps(case, ins, None, n=200)
     for k in (40, 100, 160):
         h = sm.altitude_m[k]
-        rho = float(ra._atmosphere_on(case, np.array([h]), "map_altitude_m").density_kg_m3[0])
+        rho = float(atmosphere_for(case)(np.array([h]) + case.ground_elevation_m).density_kg_m3[0])
         lo, hi = sm.x[0], sm.x[-1]
-        f = lambda v: _st_crit_independent(rho, v, case) - 0.17  # noqa: E731
+        f = lambda v, rho=rho: _st_crit_independent(rho, v, case) - 0.17  # noqa: E731
         if f(lo) * f(hi) > 0:
             continue
         for _ in range(80):
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
         assert np.interp(0.5 * (lo + hi), sm.x, sm.values[k]) == pytest.approx(0.17, rel=5e-3)
-    atm = ra._atmosphere_on(case, rm.altitude_m, "map_altitude_m")
+    atm = atmosphere_for(case)(rm.altitude_m + case.ground_elevation_m)
     re, v = resonance.reynolds_map(atm.density_kg_m3, atm.viscosity_pa_s, rm.x, ins.pendulum,
                                    ins.projected_diameter_m, ins.nominal_diameter_m)
     ok = np.isfinite(v)
@@ -202,6 +203,7 @@ def cli(*args):
                           text=True, cwd=REPO, timeout=600)
 
 
+@pytest.mark.cli
 def test_cli_reports_writes_files_and_reads_logs(tmp_path):
     r = cli("resonance", "msl-mars", "-o", str(tmp_path / "msl"))
     assert r.returncode == 0, r.stderr
@@ -229,6 +231,7 @@ def test_cli_reports_writes_files_and_reads_logs(tmp_path):
         assert path in schema, path
 
 
+@pytest.mark.cli
 def test_a_truncated_log_is_analysed_as_partial(tmp_path):
     """A log cut short (a killed run) is analysed, but the verdict says it is partial and
     which altitudes it covers, so a band that ends at the cut is not read as the answer."""
@@ -248,6 +251,7 @@ def test_a_truncated_log_is_analysed_as_partial(tmp_path):
     assert r.returncode == 0 and "PARTIAL: " in r.stdout, r.stderr
 
 
+@pytest.mark.cli
 @pytest.mark.parametrize("args,words", [
     (["resonance", "msl-mars", "--strouhal", "0"], "--strouhal: must be > 0"),
     (["resonance", "msl-mars", "--strouhal", "-0.1"], "--strouhal: must be > 0"),

@@ -175,6 +175,7 @@ def _run(*args):
                           text=True, cwd=REPO, timeout=600)
 
 
+@pytest.mark.cli
 @pytest.mark.parametrize("args,words", [
     (["--map", "equations=1:2:3", "payload.mass_kg=400:3000:3"], "equations: not a numeric key"),
     (["--map", "payload.mass_kg=400:3000:0", "canopy.diameter_m=20:40:3"], "N >= 1"),
@@ -190,6 +191,7 @@ def test_bad_stability_requests_give_one_line(args, words):
     assert len(err) == 1 and words in err[0], r.stderr
 
 
+@pytest.mark.cli
 def test_no_trim_gives_one_line(tmp_path):
     table = tmp_path / "no-drag.csv"
     table.write_text("# source: a test canopy with no axial force\nalpha_deg,c_t,c_n\n"
@@ -199,6 +201,7 @@ def test_no_trim_gives_one_line(tmp_path):
     assert "no steady descent" in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.cli
 def test_cli_profile_outputs(tmp_path):
     out = tmp_path / "stab"
     r = _run("stability", "pitch-10", "--equations", "as-published", "-o", str(out))
@@ -238,6 +241,7 @@ def test_cli_profile_outputs(tmp_path):
     assert "/runs/pitch-10/damping/zero" in schema
 
 
+@pytest.mark.cli
 def test_cli_map_outputs(tmp_path):
     out = tmp_path / "map"
     r = _run("stability", "baseline", "--map", "canopy.trailing_distance_m=20:120:4",
@@ -249,6 +253,7 @@ def test_cli_map_outputs(tmp_path):
     assert (out / "map.png").stat().st_size > 10000
 
 
+@pytest.mark.cli
 def test_example_script_runs():
     r = subprocess.run([sys.executable, "examples/linear_modes.py"], cwd=REPO,
                        capture_output=True, text=True, timeout=300)

@@ -186,6 +186,7 @@ equations = ["consistent", "as-published"]
                                                                                 (20.0, 20.0)}
 
 
+@pytest.mark.cli
 @pytest.mark.parametrize("text,words", [
     ('base = "baseline"\nbogus = 1\n', "bogus: unknown key"),
     ('base = "baseline"\n[grid]\n"payload.mass_kg" = []\n', "grid.payload.mass_kg: is empty"),
@@ -260,6 +261,7 @@ def test_serial_sweep_writes_every_output(serial_run):
     assert (out / "monte-carlo.png").stat().st_size > 10000
 
 
+@pytest.mark.slow
 def test_two_workers_and_dask_give_identical_tables(serial_run, tmp_path):
     spec, _, tmp = serial_run
     reference = _table(tmp / "out")
@@ -272,6 +274,7 @@ def test_two_workers_and_dask_give_identical_tables(serial_run, tmp_path):
     assert _table(tmp_path / "dask") == reference
 
 
+@pytest.mark.slow
 def test_interrupted_sweep_resumes_and_runs_each_case_once(serial_run, tmp_path):
     spec, _, tmp = serial_run
     seen = []
@@ -329,6 +332,7 @@ base = "baseline"
     assert "1 failed" in (tmp_path / "out" / "summary.md").read_text()
 
 
+@pytest.mark.slow
 def test_saved_logs_are_decimated_and_open_in_the_viewer(tmp_path):
     spec = load_sweep(_write(tmp_path, """
 name = "logs"
@@ -361,6 +365,7 @@ mcap_rate_hz = 2.0
 # the seed's payload-mass trade (Sec. III.D, Figs. 20-21) through the CLI
 
 
+@pytest.mark.cli
 def test_payload_mass_example_through_the_cli(tmp_path):
     cmd = [sys.executable, "-m", "chuteviz", "sweep", "examples/sweeps/payload-mass.toml",
            "-o", str(tmp_path / "pm"), "--workers", "2"]

@@ -153,7 +153,7 @@ def test_official_decoders_read_every_message(tmp_path):
     alpha, canopy_up, n_tf = [], [], 0
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for schema, channel, message, decoded in reader.iter_decoded_messages():
+        for _schema, channel, message, decoded in reader.iter_decoded_messages():
             if channel.topic == "/chute/attitude":
                 alpha.append(decoded.total_angle_of_attack_deg)
                 assert decoded.t_s == pytest.approx(message.log_time / 1e9, abs=1e-9)
@@ -170,6 +170,7 @@ def test_official_decoders_read_every_message(tmp_path):
     assert n_tf == len(traj)
 
 
+@pytest.mark.cli
 def test_rerun_mcap_convert_gives_transform3d_for_tf(tmp_path):
     """`rerun mcap convert` succeeds and the recording has Transform3D data for /tf."""
     from rerun.chunk import RrdReader
@@ -240,6 +241,7 @@ def test_truncated_at_any_byte_reads_every_complete_chunk(tmp_path, run):
         assert not telemetry.info(cut_path).complete
 
 
+@pytest.mark.cli
 def test_sigkill_mid_run_leaves_a_readable_truncated_log(tmp_path):
     """A `chuteviz simulate -o` process killed with SIGKILL mid-run. The run is made slow with
     a 2 ms step limit (the output is still 20 Hz), and killed once its log passes 3 MB."""
@@ -305,6 +307,7 @@ def _foreign_log(path, schema_name, fields, topic="/chute/attitude"):
     return path
 
 
+@pytest.mark.cli
 @pytest.mark.parametrize("make,words", [
     (lambda p: p.write_text("time,altitude\n0,1000\n"), "not an MCAP file"),
     (lambda p: p.write_bytes(b""), "not an MCAP file"),
@@ -330,9 +333,12 @@ def test_bad_files_give_one_line_and_exit_2(tmp_path, make, words):
     if words == "not an MCAP file":
         assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
     else:
-        assert r.returncode == 0 and "/chute/attitude" in r.stdout or "/camera" in r.stdout
+        assert r.returncode == 0, r.stderr
+        topic = "/camera" if words == "no chuteviz telemetry" else "/chute/attitude"
+        assert topic in r.stdout
 
 
+@pytest.mark.cli
 def test_existing_output_is_never_overwritten_without_force(tmp_path):
     path = tmp_path / "run.mcap"
     path.write_bytes(b"precious")
@@ -348,6 +354,7 @@ def test_existing_output_is_never_overwritten_without_force(tmp_path):
     assert r.returncode == 2 and csv.read_text() == "keep"
 
 
+@pytest.mark.cli
 def test_export_csv_and_parquet_one_row_per_sample(tmp_path):
     import pyarrow.parquet as pq
 
@@ -386,9 +393,13 @@ def test_write_mcap_of_a_finished_trajectory_reads_back_the_same(tmp_path, run):
 
 
 def test_every_trajectory_column_has_a_home_in_the_log():
+    """read_mcap can rebuild a trajectory only if every column is carried by some field or
+    /tf frame, and no field names a column the trajectory does not have."""
     from chuteviz.simulation.trajectory import COLUMNS
 
-    assert chm.covered_columns() == set(COLUMNS)
+    missing = set(COLUMNS) - chm.covered_columns()
+    unknown = chm.covered_columns() - set(COLUMNS)
+    assert not missing and not unknown, (sorted(missing), sorted(unknown))
 
 
 def test_docs_list_every_channel_and_field():

@@ -17,6 +17,8 @@ from chuteviz.case import load_case
 from chuteviz.errors import DataFileError
 from chuteviz.viewer import headless
 
+pytestmark = pytest.mark.viewer
+
 SHORT = {"initial.altitude_m": 3000.0, "initial.pitch_deg": 10.0}
 needs_vulkan = pytest.mark.skipif(not headless.vulkan_available(),
                                   reason="no Vulkan driver (apt-get install mesa-vulkan-drivers)")
@@ -121,7 +123,8 @@ def test_headless_viewer_shows_every_view_without_errors(logged, tmp_path):
     viewer.replay([logs["cone"]], output=rrd)
     report = viewer.render(rrd, tmp_path / "all.png", at_time_s=120.0, view_dir=tmp_path / "views")
     names = {v.name for v in report.views}
-    assert "System, moving with the CG [m]" in names and "Pitch θ (up) vs yaw φ (right) [deg]" in names
+    assert "System, moving with the CG [m]" in names
+    assert "Pitch θ (up) vs yaw φ (right) [deg]" in names
     assert len(report.views) >= 12
     for v in report.views:
         assert v.reports == [], (v.name, v.reports)
@@ -147,7 +150,9 @@ def test_overlay_of_two_runs_and_a_reconstruction(logged, tmp_path):
         assert path in schema, path
     store = RrdReader(str(rrd)).store().stream().collect()
     recon = viewer.load_reconstruction(csv)
-    table = store.reader(index="sim_time", contents="/overlays/recon-synthetic_drop_test/angles/yaw_deg").to_arrow_table()
+    table = store.reader(index="sim_time",
+                         contents="/overlays/recon-synthetic_drop_test/angles/yaw_deg"
+                         ).to_arrow_table()
     col = [c for c in table.column_names if c.endswith(":Scalars:scalars")][0]
     yaw = np.concatenate(table[col].to_numpy(zero_copy_only=False))
     finite = recon.columns["yaw_deg"][np.isfinite(recon.columns["yaw_deg"])]
@@ -161,8 +166,10 @@ def test_overlay_of_two_runs_and_a_reconstruction(logged, tmp_path):
 @pytest.mark.parametrize("body,words", [
     ("time_s,alt\n0,1000\n1,990\n", "missing column 'altitude_m'"),
     ("time_s,altitude_m,pitch_deg\n0,1000,1\n1,990,n/a\n", "column 'pitch_deg', line 3: 'n/a'"),
-    ("time_s,altitude_m\n0,1000\n1,990\n1,980\n", "column 'time_s', line 4: values must be strictly increasing"),
-    ("time_s,altitude_m\n2,1000\n1,990\n", "column 'time_s', line 3: values must be strictly increasing"),
+    ("time_s,altitude_m\n0,1000\n1,990\n1,980\n",
+     "column 'time_s', line 4: values must be strictly increasing"),
+    ("time_s,altitude_m\n2,1000\n1,990\n",
+     "column 'time_s', line 3: values must be strictly increasing"),
 ])
 def test_bad_reconstruction_csv_names_column_and_row(logged, tmp_path, body, words):
     _, logs = logged
@@ -231,7 +238,8 @@ def test_demo_writes_logs_recordings_and_pictures(tmp_path):
 
 def test_synthetic_reconstruction_example_regenerates_the_sample(tmp_path):
     out = tmp_path / "recon.csv"
-    r = subprocess.run([sys.executable, "examples/make_synthetic_reconstruction.py", "-o", str(out)],
+    r = subprocess.run([sys.executable, "examples/make_synthetic_reconstruction.py",
+                        "-o", str(out)],
                        cwd=REPO, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert out.read_text() == (REPO / "recordings" / "synthetic-reconstruction.csv").read_text()

@@ -614,7 +614,7 @@ def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m=None,
     cross = np.full((ny, nx), np.nan)
     bands = {b.tag: np.full((ny, nx), np.nan) for b in BANDS}
     failed = 0
-    for k, (zeta, sigma, crossing, ok) in enumerate(results):
+    for k, (zeta, _sigma, crossing, ok) in enumerate(results):
         j, i = divmod(k, nx)
         failed += not ok
         zmin[j, i], zalt[j, i] = _band_min(h, zeta, top, bottom)

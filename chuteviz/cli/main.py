@@ -212,17 +212,11 @@ def _case_options(p: argparse.ArgumentParser) -> None:
                         "seed's printed Q equation)")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="chuteviz",
-        description="Parachute system stability analysis: 5-DOF descent simulation, "
-                    "instability modes, vortex-shedding resonance, MCAP telemetry, Rerun replay.")
-    parser.add_argument("--version", action="version", version=f"chuteviz {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-
+def _add_cases(sub) -> None:
     p = sub.add_parser("cases", help="list the preset cases, one line each")
     p.set_defaults(func=cmd_cases)
 
+def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="simulate a case from release to ground impact")
     p.add_argument("case", help="a preset name (see 'chuteviz cases') or a case TOML file")
     _case_options(p)
@@ -237,6 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
     p.set_defaults(func=cmd_simulate)
 
+def _add_view(sub) -> None:
     p = sub.add_parser("view", help="replay MCAP logs in the Rerun viewer (3D system, world "
                                     "path, time series, phase plots)")
     p.add_argument("files", nargs="+", help=".mcap logs, or folders of them (a sweep's output)")
@@ -254,6 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.set_defaults(func=cmd_view)
 
+def _add_demo(sub) -> None:
     p = sub.add_parser("demo", help="the main job: simulate pitch-10, coning-20 and "
                                     "coning-trim15, log them, and replay them")
     p.add_argument("--recordings", default="recordings", metavar="DIR",
@@ -262,6 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write .rrd files and PNGs even if a display is available")
     p.set_defaults(func=cmd_demo)
 
+def _add_resonance(sub) -> None:
     p = sub.add_parser("resonance", help="vortex-shedding resonance: frequencies, margin, "
                                          "bands and critical Strouhal/Reynolds maps")
     p.add_argument("source", help="a preset, a case TOML file, or a recorded .mcap log")
@@ -274,6 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="overwrite an existing report")
     p.set_defaults(func=cmd_resonance)
 
+def _add_sweep(sub) -> None:
     p = sub.add_parser("sweep", help="run a trade study or Monte Carlo set from a sweep TOML "
                        "(docs/sweeps.md); resumes an interrupted sweep")
     p.add_argument("file", help="a sweep TOML file, e.g. examples/sweeps/payload-mass.toml")
@@ -291,6 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start afresh if DIR holds the results of a different sweep file")
     p.set_defaults(func=cmd_sweep)
 
+def _add_stability(sub) -> None:
     p = sub.add_parser("stability", help="linear stability about steady descent: modes, "
                        "frequencies and damping against altitude, or a stability map")
     p.add_argument("case", help="a preset name or a case TOML file")
@@ -309,17 +308,37 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_stability)
 
+def _add_info(sub) -> None:
     p = sub.add_parser("info", help="what an MCAP log holds: channels, counts, duration, case, "
                                     "complete or truncated")
     p.add_argument("file", help="a chuteviz .mcap log")
     p.set_defaults(func=cmd_info)
 
+def _add_export(sub) -> None:
     p = sub.add_parser("export", help="an MCAP log as one table (CSV or Parquet), one row per "
                                       "sample, every channel")
     p.add_argument("file", help="a chuteviz .mcap log")
     p.add_argument("-o", "--output", required=True, metavar="FILE.csv|FILE.parquet")
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.set_defaults(func=cmd_export)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="chuteviz",
+        description="Parachute system stability analysis: 5-DOF descent simulation, "
+                    "instability modes, vortex-shedding resonance, MCAP telemetry, Rerun replay.")
+    parser.add_argument("--version", action="version", version=f"chuteviz {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _add_cases(sub)
+    _add_simulate(sub)
+    _add_view(sub)
+    _add_demo(sub)
+    _add_resonance(sub)
+    _add_sweep(sub)
+    _add_stability(sub)
+    _add_info(sub)
+    _add_export(sub)
     return parser
 
 

@@ -150,16 +150,12 @@ def preset_path(name: str) -> Path:
     return Path(str(resources.files("chuteviz") / "data" / "aero" / f"{name}.csv"))
 
 
-def load(name_or_path: str, base_dir: str | Path | None = None) -> CanopyAero:
-    """Load a preset (``dgb``, ``ringsail``, ``trim15``) or a CSV path.
-
-    Relative paths are taken from ``base_dir`` (the case file's folder) when given.
-    """
+def load(name_or_path: str) -> CanopyAero:
+    """Load a preset (``dgb``, ``ringsail``, ``trim15``) or a CSV path (a case file's relative
+    paths are already resolved against its folder when the case is loaded)."""
     if name_or_path in PRESETS:
         return load_table(preset_path(name_or_path))
     p = Path(name_or_path)
-    if not p.is_absolute() and base_dir is not None:
-        p = Path(base_dir) / p
     if not p.exists():
         raise DataFileError(
             f"canopy aero '{name_or_path}': not a preset ({', '.join(PRESETS)}) and no such file"

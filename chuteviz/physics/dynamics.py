@@ -229,6 +229,10 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux):
     Altitudes outside the atmosphere table are clamped here; the integrator rejects states
     that leave it (see :func:`out_of_range`).
     """
+    # Long (about 105 lines) on purpose: one straight-line evaluation of eqs. (1)-(9), in
+    # the order of docs/equations.md, sectioned by comments. It is the hot path (six calls
+    # per step); splitting it into non-inlined compiled calls adds argument passing and
+    # reference counting per call, and numba caches per file, so it stays whole here.
     # attitude: rotation matrix body -> NED from the normalised quaternion
     qw, qx, qy, qz = y[8], y[9], y[10], y[11]
     qn = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
@@ -437,9 +441,8 @@ O_FN_IVB, O_FN_5DOF, O_FN = _out("natural_frequency_ivb_hz"), \
     _out("natural_frequency_5dof_hz"), _out("natural_frequency_hz")
 O_FPVS, O_MARGIN, O_ST = _out("pvs_frequency_hz"), _out("frequency_margin_pct"), \
     _out("strouhal")
-assert OUTPUT_NAMES[O_AUX:O_AUX + NAUX] == AUX_NAMES
-assert OUTPUT_NAMES[O_U:O_U + 5] == ("u_m_s", "v_m_s", "w_m_s", "yaw_rate_rad_s",
-                                     "pitch_rate_rad_s")
+#: The two runs of output slots _emit copies as blocks (tests/test_dynamics.py checks them).
+STATE_OUTPUTS = ("u_m_s", "v_m_s", "w_m_s", "yaw_rate_rad_s", "pitch_rate_rad_s")
 
 
 @njit(cache=True, error_model="numpy")
@@ -455,7 +458,7 @@ def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
     ys[8], ys[9], ys[10], ys[11] = w, x, yy, z
     rhs(t, ys, p, atm, aero, wind, gusts, gust_t0, scratch_dy, aux)
     o[O_TIME] = t
-    for j in range(5):  # u, v, w, P, Q
+    for j in range(5):  # STATE_OUTPUTS: u, v, w, P, Q
         o[O_U + j] = ys[3 + j]
     o[O_SHED_PHASE] = ys[12]
     for j in range(NAUX):
@@ -642,7 +645,7 @@ def _first_gust_onset(t, y, qmat, h, h_cg_new, t_event, event, p, atm, aero, win
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, max_step,
+def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, max_step,  # noqa: C901
               p, atm, aero, wind, gusts, gust_t0, stats, diag):
     """Advance the state by whole steps until t >= t_end, writing output samples.
 
@@ -660,8 +663,9 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
         Time reached, next step size, next output index, samples written, and one of the
         ``S_*`` codes. On ``S_IMPACT`` the last sample is the state at ground contact.
     """
-    # Long (about 90 lines) on purpose: the step loop's control flow (reject, events, output,
-    # accept) reads best in one place; the step, the events and the bisection are helpers.
+    # Long (about 105 lines) on purpose: the step loop's control flow (reject, events,
+    # output, accept) reads best in one place; the step, the events and the bisection are
+    # helpers.
     n = NY
     max_rows = out.shape[1] - out0
     room = int(max_step / dt_out) + 3  # samples one step can write

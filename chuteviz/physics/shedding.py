@@ -10,7 +10,8 @@ chain of simple formulas, implemented here as written (see docs/resonance.md):
 4. transfer to the system CG     d_p2cg = L (m_c + m_A)/(m_c + m_p + m_A),  d_c2cg = L - d_p2cg,
                                  I_c,cg = (m_c + m_A) d_c2cg^2 + I_c
 5. drags                         D_c = q C_d pi (d0/2)^2,  D_p = q C_dp A_p
-6. natural frequency             f_n = sqrt((d_p2cg (m_p g - D_p) + d_c2cg (D_c - m_c g)) / I_sys) / 2 pi
+6. natural frequency             f_n = sqrt((d_p2cg (m_p g - D_p) + d_c2cg (D_c - m_c g))
+                                            / I_sys) / 2 pi
 7. shedding frequency            f_PVS = St V / (d_p/d0 * d0)
 
 The seed does not define I_sys; chuteviz takes I_c,cg + m_p d_p2cg^2 + I_p, the system's

@@ -19,22 +19,16 @@ def _long(m: Map, xname: str, vname: str) -> dict[str, np.ndarray]:
     return {"altitude_m": hh.ravel(), xname: xx.ravel(), vname: m.values.ravel()}
 
 
-def figures(report: Report, out: Path) -> list[Path]:
-    """PNG figures of the frequencies, the margin and the two maps (needs matplotlib)."""
-    plt = pyplot()
-    if plt is None:
-        return []
+def _save(plt, fig, path: Path) -> Path:
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def _frequency_figure(plt, report: Report, out: Path) -> Path:
+    """f_n and f_PVS against altitude, along the trajectory and in steady descent."""
     ins, tt, st = report.inputs, report.trajectory, report.steady
-    name = report.case.name
-    paths = []
-    band = max(report.thresholds_pct)
     other = "5dof" if ins.model == "seed-iv" else "ivb"
-
-    def shade(ax, thr=min(report.thresholds_pct)):
-        for top, bot in report.bands[thr]:
-            ax.axhspan(bot / 1e3, top / 1e3, color="magenta", alpha=0.15,
-                       label=f"|margin| <= {thr:g}%")
-
     fig, ax = plt.subplots(figsize=(7, 6))
     h = tt["altitude_m"] / 1e3
     ax.plot(tt["natural_frequency_hz"], h, "C0", label=f"f_n ({ins.model}), trajectory")
@@ -43,19 +37,24 @@ def figures(report: Report, out: Path) -> list[Path]:
     ax.plot(tt["pvs_frequency_hz"], h, "C3", label=f"f_PVS (St = {ins.strouhal:g}), trajectory")
     ax.plot(st["natural_frequency_hz"], st["altitude_m"] / 1e3, "C0:", label="f_n, steady descent")
     ax.plot(st["pvs_frequency_hz"], st["altitude_m"] / 1e3, "C3:", label="f_PVS, steady descent")
-    shade(ax)
+    thr = min(report.thresholds_pct)
+    for top, bot in report.bands[thr]:
+        ax.axhspan(bot / 1e3, top / 1e3, color="magenta", alpha=0.15,
+                   label=f"|margin| <= {thr:g}%")
     ax.set_xscale("log")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("altitude [km]")
-    ax.set_title(f"{name}: shedding vs natural frequency (seed IV.B)")
+    ax.set_title(f"{report.case.name}: shedding vs natural frequency (seed IV.B)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    paths.append(out / "frequencies.png")
-    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    return _save(plt, fig, out / "frequencies.png")
 
+
+def _margin_figure(plt, report: Report, out: Path) -> Path:
+    """The frequency margin against altitude, with the threshold bands."""
+    tt, st = report.trajectory, report.steady
     fig, ax = plt.subplots(figsize=(7, 6))
-    ax.plot(tt["frequency_margin_pct"], h, "C3", label="trajectory")
+    ax.plot(tt["frequency_margin_pct"], tt["altitude_m"] / 1e3, "C3", label="trajectory")
     ax.plot(st["frequency_margin_pct"], st["altitude_m"] / 1e3, "k:", label="steady descent")
     for thr, alpha in zip(sorted(report.thresholds_pct), (0.25, 0.12, 0.08)):
         ax.axvspan(-thr, thr, color="magenta", alpha=alpha, label=f"±{thr:g}%")
@@ -63,46 +62,54 @@ def figures(report: Report, out: Path) -> list[Path]:
     ax.set_xlim(-100, 300)
     ax.set_xlabel("frequency margin 100 (f_PVS - f_n) / f_n [%]")
     ax.set_ylabel("altitude [km]")
-    ax.set_title(f"{name}: frequency margin (seed IV.D)")
+    ax.set_title(f"{report.case.name}: frequency margin (seed IV.D)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    paths.append(out / "margin.png")
-    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    return _save(plt, fig, out / "margin.png")
 
+
+def _map_figure(plt, report: Report, m: Map, out: Path) -> Path:
+    """A critical Strouhal (altitude x velocity) or Reynolds (altitude x St) map."""
+    ins, name = report.inputs, report.case.name
+    band = max(report.thresholds_pct)
     lo, hi = ins.strouhal * (1 - band / 100), ins.strouhal * (1 + band / 100)
-    for m in report.maps:
-        fig, ax = plt.subplots(figsize=(7, 6))
-        hk = m.altitude_m / 1e3
-        if m.name == "critical_strouhal":
-            pc = ax.pcolormesh(m.x, hk, m.values, shading="auto", cmap="viridis")
-            fig.colorbar(pc, ax=ax, label="critical Strouhal number St_crit [-]")
-            cs = ax.contour(m.x, hk, m.values, levels=sorted({lo, ins.strouhal, hi}),
-                            colors=["w", "r", "w"], linewidths=[1, 2, 1])
-            ax.clabel(cs, fmt="%.3f", fontsize=8)
-            ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, "c", lw=2,
-                    label="trajectory (airspeed)")
-            ax.set_xlabel("velocity [m/s]")
-            ax.set_title(f"{name}: critical Strouhal, St {lo:.3f}-{hi:.3f} in white (±{band:g}%)")
-        else:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                lv = np.log10(m.values)
-            pc = ax.pcolormesh(m.x, hk, lv, shading="auto", cmap="magma")
-            fig.colorbar(pc, ax=ax, label="log10 critical Reynolds number on D0 [-]")
-            ax.axvspan(lo, hi, color="w", alpha=0.15, label=f"St {lo:.3f}-{hi:.3f}")
-            ax.axvline(ins.strouhal, color="r", lw=1.5, label=f"St = {ins.strouhal:g}")
-            ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, "c", lw=2,
-                    label="trajectory's critical St")
-            ax.set_xlim(m.x[0], m.x[-1])
-            ax.set_xlabel("Strouhal number [-]")
-            ax.set_title(f"{name}: critical Reynolds number (white: NaN = never resonant)")
-        ax.set_ylim(hk[0], hk[-1])
-        ax.set_ylabel("altitude [km]")
-        ax.legend(fontsize=8, loc="upper right")
-        paths.append(out / f"{m.name}.png")
-        fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
-        plt.close(fig)
-    return paths
+    fig, ax = plt.subplots(figsize=(7, 6))
+    hk = m.altitude_m / 1e3
+    if m.name == "critical_strouhal":
+        pc = ax.pcolormesh(m.x, hk, m.values, shading="auto", cmap="viridis")
+        fig.colorbar(pc, ax=ax, label="critical Strouhal number St_crit [-]")
+        cs = ax.contour(m.x, hk, m.values, levels=sorted({lo, ins.strouhal, hi}),
+                        colors=["w", "r", "w"], linewidths=[1, 2, 1])
+        ax.clabel(cs, fmt="%.3f", fontsize=8)
+        ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, "c", lw=2,
+                label="trajectory (airspeed)")
+        ax.set_xlabel("velocity [m/s]")
+        ax.set_title(f"{name}: critical Strouhal, St {lo:.3f}-{hi:.3f} in white (±{band:g}%)")
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lv = np.log10(m.values)
+        pc = ax.pcolormesh(m.x, hk, lv, shading="auto", cmap="magma")
+        fig.colorbar(pc, ax=ax, label="log10 critical Reynolds number on D0 [-]")
+        ax.axvspan(lo, hi, color="w", alpha=0.15, label=f"St {lo:.3f}-{hi:.3f}")
+        ax.axvline(ins.strouhal, color="r", lw=1.5, label=f"St = {ins.strouhal:g}")
+        ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, "c", lw=2,
+                label="trajectory's critical St")
+        ax.set_xlim(m.x[0], m.x[-1])
+        ax.set_xlabel("Strouhal number [-]")
+        ax.set_title(f"{name}: critical Reynolds number (white: NaN = never resonant)")
+    ax.set_ylim(hk[0], hk[-1])
+    ax.set_ylabel("altitude [km]")
+    ax.legend(fontsize=8, loc="upper right")
+    return _save(plt, fig, out / f"{m.name}.png")
+
+
+def figures(report: Report, out: Path) -> list[Path]:
+    """PNG figures of the frequencies, the margin and the two maps (needs matplotlib)."""
+    plt = pyplot()
+    if plt is None:
+        return []
+    return [_frequency_figure(plt, report, out), _margin_figure(plt, report, out),
+            *(_map_figure(plt, report, m, out) for m in report.maps)]
 
 
 def write_outputs(report: Report, traj: Trajectory, out_dir: str | Path, *,

@@ -221,6 +221,8 @@ def grid_figures(spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
 
 def monte_carlo_figures(spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
     """Histograms of the key metrics, and the onset altitude against each dispersed key."""
+    # Long (about 60 lines): two figures, each a straight run of plot calls in a fixed
+    # layout (histograms, then onset against each dispersed key).
     plt = pyplot()
     if plt is None or not spec.mc_n:
         return []

@@ -100,6 +100,9 @@ def encode_block(block, epoch_ns, seq, ch_ids, ch_nf, f_rows, f_scale, tf_id, tf
     int
         Bytes written.
     """
+    # Long (about 70 lines) on purpose: one compiled pass writing every byte of every
+    # message in order; the /tf FrameTransform layout is Foxglove's, spelled out field by
+    # field, so the byte offsets can be checked against the schema in one place.
     n = block.shape[1]
     nch = ch_ids.shape[0]
     nframes = tf_rows.shape[0]
@@ -319,10 +322,13 @@ def decode_doubles(buf, offs, lens, number_to_slot, out):
 
 
 @njit(cache=True)
-def decode_frame_transforms(buf, offs, lens, names, name_lens, out):
+def decode_frame_transforms(buf, offs, lens, names, name_lens, out):  # noqa: C901
     """Decode foxglove.FrameTransforms: for child frame f (``names[f]``), translation into
     ``out[7 f : 7 f + 3, i]`` and rotation (x, y, z, w) into ``out[7 f + 3 : 7 f + 7, i]``.
     Returns the index of the first malformed message, or -1."""
+    # Long (about 60 lines) on purpose: a compiled tag walk over nested messages
+    # (FrameTransforms > FrameTransform > Vector3/Quaternion) with a bounds check at each
+    # level; the per-field decoding is _decode_fields.
     nframes = names.shape[0]
     # Vector3 {x=1, y=2, z=3} and Quaternion {x=1, y=2, z=3, w=4}: field n to slot n - 1
     xyz = np.array([-1, 0, 1, 2], dtype=np.int64)

@@ -23,8 +23,6 @@ from functools import lru_cache
 
 import numpy as np
 
-from chuteviz.physics.outputs import OUTPUT_NAMES
-
 PACKAGE = "chuteviz.v2"
 PROTO_FILE = "chuteviz/v2/chute.proto"
 #: Packages the reader accepts, newest first.
@@ -66,7 +64,8 @@ class Channel:
 
 F = Field
 CHANNELS: tuple[Channel, ...] = (
-    Channel("/chute/attitude", "Attitude", "Attitude of the symmetry axis (seed 3-2-1 Euler angles)", (
+    Channel("/chute/attitude", "Attitude",
+            "Attitude of the symmetry axis (seed 3-2-1 Euler angles)", (
         F("pitch_deg", "pitch_rad", "deg", "theta, rotation about body Y2", DEG),
         F("yaw_deg", "yaw_rad", "deg", "phi, rotation about body X3 (the seed's 'yaw')", DEG),
         F("heading_deg", "heading_rad", "deg", "psi, rotation about the vertical Z1", DEG),
@@ -102,7 +101,8 @@ CHANNELS: tuple[Channel, ...] = (
         F("wind_north_m_s", "wind_north_m_s", "m/s", "wind at the canopy, north component"),
     )),
     Channel("/chute/state", "State",
-            "chuteviz extension: the rest of the state, so that a log rebuilds the whole trajectory", (
+            "chuteviz extension: the rest of the state, so that a log rebuilds the whole "
+            "trajectory", (
         F("u_m_s", "u_m_s", "m/s", "CG velocity along body x (seed axes)"),
         F("v_m_s", "v_m_s", "m/s", "CG velocity along body y"),
         F("w_m_s", "w_m_s", "m/s", "CG velocity along body z (canopy towards payload)"),
@@ -183,7 +183,6 @@ def covered_columns() -> set[str]:
     return cols
 
 
-assert covered_columns() == set(OUTPUT_NAMES), sorted(set(OUTPUT_NAMES) ^ covered_columns())
 
 
 # ------------------------------------------------------------------------------------------

@@ -58,7 +58,8 @@ class LogInfo:
         ]
         width = max((len(c.topic) for c in self.channels), default=5)
         for c in self.channels:
-            lines.append(f"    {c.topic:<{width}}  {c.messages:8d} messages  {c.schema} ({c.encoding})")
+            lines.append(f"    {c.topic:<{width}}  {c.messages:8d} messages  {c.schema} "
+                         f"({c.encoding})")
         lines.append(f"  metadata     {', '.join(self.metadata) or 'none'}")
         lines.append(f"  attachments  {', '.join(self.attachments) or 'none'}")
         return "\n".join(lines)

@@ -248,7 +248,8 @@ def _message_fields(schema: tuple[str, str, bytes], path: str) -> dict[str, tupl
     try:
         fds.ParseFromString(data)
     except Exception:
-        raise McapError(f"{path}: schema '{name}' is not a valid protobuf FileDescriptorSet") from None
+        raise McapError(f"{path}: schema '{name}' is not a valid protobuf "
+                        "FileDescriptorSet") from None
     package, _, msg = name.rpartition(".")
     for fd in fds.file:
         if fd.package != package:

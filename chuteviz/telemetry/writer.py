@@ -152,7 +152,8 @@ class McapWriter:
         return offset
 
     def _metadata(self, name: str, values: Mapping[str, str]) -> None:
-        rec = _record(Opcode.METADATA, _string(name) + _string_map({k: str(v) for k, v in values.items()}))
+        rec = _record(Opcode.METADATA,
+                      _string(name) + _string_map({k: str(v) for k, v in values.items()}))
         self._metadata_indexes.append((self._write(rec), len(rec), name))
 
     def _attachment(self, name: str, media_type: str, data: bytes, log_time: int) -> None:
@@ -339,8 +340,9 @@ class McapWriter:
         group(Opcode.STATISTICS, [_record(Opcode.STATISTICS, stats)])
         if self._chunk_indexes:
             group(Opcode.CHUNK_INDEX, [self._chunk_index_records()])
-        group(Opcode.ATTACHMENT_INDEX, [_record(Opcode.ATTACHMENT_INDEX, struct.pack("<QQQQQ", off, ln, lt, ct, size) + _string(name)
-                             + _string(media))
+        group(Opcode.ATTACHMENT_INDEX, [_record(Opcode.ATTACHMENT_INDEX,
+                                                struct.pack("<QQQQQ", off, ln, lt, ct, size)
+                                                + _string(name) + _string(media))
                      for off, ln, lt, ct, size, name, media in self._attachment_indexes])
         group(Opcode.METADATA_INDEX, [_record(Opcode.METADATA_INDEX, struct.pack("<QQ", off, ln)
                                               + _string(name))

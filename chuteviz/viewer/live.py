@@ -27,8 +27,6 @@ from chuteviz.viewer.recording import (
     vertical_scale,
 )
 
-DEG = 180.0 / np.pi
-
 
 class RerunLiveSink:
     """A simulation sink that sends each segment's samples to a viewer.
