@@ -557,7 +557,7 @@ def load_case(spec: str | Path, overrides: dict[str, Any] | list[str] | None = N
         overridden = set(overrides or ()) | ({"equations"} if equations is not None else set())
         by_user = any(e.key == k or e.key.startswith(k + ".") or e.key.startswith(k + "[")
                       for k in overridden)
-        raise CaseError(e.key, e.problem, "--set" if by_user else label) from None
+        raise CaseError(e.key, e.problem, "override" if by_user else label) from None
 
 
 # ------------------------------------------------------------------------------------------

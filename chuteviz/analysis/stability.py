@@ -72,6 +72,9 @@ STATE = ("u_m_s", "v_m_s", "w_m_s", "P_rad_s", "Q_rad_s", "r_x_rad", "r_y_rad")
 LON = np.array([0, 2, 4, 6])   # u, w, Q, r_y: the glide (pitch) plane
 LAT = np.array([1, 3, 5])      # v, P, r_x: the yaw plane
 
+#: CG altitudes above ground [m]; None for the default grid.
+Altitudes = Sequence[float] | np.ndarray | None
+
 #: Default altitude grid: 0-80 km, 161 points (500 m).
 DEFAULT_ALTITUDES_M = np.linspace(0.0, 80000.0, 161)
 
@@ -457,7 +460,7 @@ def _neutral_tol(case: Case) -> float:
     return 1e-7 * gravity_for(case) / case.canopy.trailing_distance_m
 
 
-def altitude_grid(case: Case, altitudes_m=None) -> np.ndarray:
+def altitude_grid(case: Case, altitudes_m: Altitudes = None) -> np.ndarray:
     """The requested altitudes, checked against the atmosphere (one trailing distance above
     the ground at the bottom so the canopy and payload stay inside the table)."""
     h = DEFAULT_ALTITUDES_M if altitudes_m is None else np.asarray(altitudes_m, dtype=float)
@@ -471,7 +474,7 @@ def altitude_grid(case: Case, altitudes_m=None) -> np.ndarray:
     return h
 
 
-def modes(case: Case, altitudes_m=None, *, trim: int = 0) -> ModeProfile:
+def modes(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -> ModeProfile:
     """Trim, linearise and name the modes at each altitude (frozen density).
 
     Parameters
@@ -583,7 +586,7 @@ def _band_min(h, zeta, top, bottom):
     return float(zeta[k]), float(h[k])
 
 
-def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m=None,
+def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m: Altitudes = None,
                   band_m: tuple[float, float] | None = None, workers: int = 1) -> StabilityMap:
     """The minimum damping ratio in an altitude band and the altitude where an eigenvalue
     first crosses into the right half plane, over a grid of two numeric case keys."""
