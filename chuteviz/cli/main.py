@@ -216,6 +216,7 @@ def _add_cases(sub) -> None:
     p = sub.add_parser("cases", help="list the preset cases, one line each")
     p.set_defaults(func=cmd_cases)
 
+
 def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="simulate a case from release to ground impact")
     p.add_argument("case", help="a preset name (see 'chuteviz cases') or a case TOML file")
@@ -230,6 +231,7 @@ def _add_simulate(sub) -> None:
     p.add_argument("--connect", metavar="URL",
                    help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
     p.set_defaults(func=cmd_simulate)
+
 
 def _add_view(sub) -> None:
     p = sub.add_parser("view", help="replay MCAP logs in the Rerun viewer (3D system, world "
@@ -249,6 +251,7 @@ def _add_view(sub) -> None:
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.set_defaults(func=cmd_view)
 
+
 def _add_demo(sub) -> None:
     p = sub.add_parser("demo", help="the main job: simulate pitch-10, coning-20 and "
                                     "coning-trim15, log them, and replay them")
@@ -257,6 +260,7 @@ def _add_demo(sub) -> None:
     p.add_argument("--no-viewer", action="store_true",
                    help="write .rrd files and PNGs even if a display is available")
     p.set_defaults(func=cmd_demo)
+
 
 def _add_resonance(sub) -> None:
     p = sub.add_parser("resonance", help="vortex-shedding resonance: frequencies, margin, "
@@ -270,6 +274,7 @@ def _add_resonance(sub) -> None:
     _case_options(p)
     p.add_argument("--force", action="store_true", help="overwrite an existing report")
     p.set_defaults(func=cmd_resonance)
+
 
 def _add_sweep(sub) -> None:
     p = sub.add_parser("sweep", help="run a trade study or Monte Carlo set from a sweep TOML "
@@ -288,6 +293,7 @@ def _add_sweep(sub) -> None:
     p.add_argument("--force", action="store_true",
                    help="start afresh if DIR holds the results of a different sweep file")
     p.set_defaults(func=cmd_sweep)
+
 
 def _add_stability(sub) -> None:
     p = sub.add_parser("stability", help="linear stability about steady descent: modes, "
@@ -308,11 +314,13 @@ def _add_stability(sub) -> None:
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_stability)
 
+
 def _add_info(sub) -> None:
     p = sub.add_parser("info", help="what an MCAP log holds: channels, counts, duration, case, "
                                     "complete or truncated")
     p.add_argument("file", help="a chuteviz .mcap log")
     p.set_defaults(func=cmd_info)
+
 
 def _add_export(sub) -> None:
     p = sub.add_parser("export", help="an MCAP log as one table (CSV or Parquet), one row per "

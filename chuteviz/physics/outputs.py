@@ -29,6 +29,3 @@ OUTPUT_NAMES = (
     "natural_frequency_ivb_hz", "natural_frequency_5dof_hz", "natural_frequency_hz",
     "pvs_frequency_hz", "frequency_margin_pct", "strouhal",
 )
-
-#: Columns renamed since chuteviz.v1 logs: old name -> new name (docs/telemetry.md).
-RENAMED_V1 = {"natural_frequency_seed_hz": "natural_frequency_ivb_hz"}
