@@ -144,9 +144,36 @@ class GustSpec:
                               finite=False)
 
 
+#: Turbulence levels of MIL-F-8785C (docs/case-files.md); "none" switches turbulence off.
+TURBULENCE_INTENSITIES = ("none", "light", "moderate", "severe")
+
+
+def _seed_check(v):
+    return None if v >= 0 else f"must be a non-negative integer (got {v})"
+
+
+@dataclass(frozen=True)
+class TurbulenceSpec:
+    """Dryden turbulence as a frozen field along the altitude (chuteviz.physics.turbulence)."""
+
+    model: str = _spec("dryden", _one_of(("dryden",)),
+                       "dryden: MIL-F-8785C / MIL-HDBK-1797 spectra, scales and intensities")
+    intensity: str = _spec("none", _one_of(TURBULENCE_INTENSITIES),
+                           "none, light, moderate or severe (MIL-F-8785C 3.7.2)")
+    sigma_m_s: float = _spec(0.0, _nonneg("m/s"),
+                             "RMS intensity of every component at every altitude [m/s]; "
+                             "0 = by intensity")
+    seed: int = _spec(0, _seed_check, "seed of the field's numpy.random.Generator")
+
+    @property
+    def enabled(self) -> bool:
+        return self.intensity != "none" or self.sigma_m_s > 0
+
+
 @dataclass(frozen=True)
 class WindSpec:
-    """Horizontal wind: an altitude profile (east/north components) plus discrete gusts."""
+    """Wind: a horizontal altitude profile (east/north components), Dryden turbulence (three
+    components) and discrete gusts."""
 
     profile: str = _spec("", None, "CSV with altitude_m, east_m_s, north_m_s (optional)")
     altitude_m: tuple[float, ...] = _spec((), None, "inline profile altitudes [m]")
@@ -155,6 +182,7 @@ class WindSpec:
     gusts: tuple[GustSpec, ...] = _spec((), None, "[[wind.gusts]] tables")
     gust_fluid_acceleration: bool = _spec(
         False, None, "add the apparent-mass force m_app dw/dt of a gust (1-cosine only)")
+    turbulence: TurbulenceSpec = field(default_factory=TurbulenceSpec)
 
 
 @dataclass(frozen=True)
@@ -319,6 +347,10 @@ def _build(cls, data: dict, prefix: str):
 
 def _validate_case(case: Case) -> None:
     w = case.wind
+    if case.planet != "earth" and w.turbulence.intensity != "none" \
+            and not w.turbulence.sigma_m_s > 0:
+        raise CaseError("wind.turbulence.intensity", "the MIL-F-8785C levels are Earth's; give "
+                        f"wind.turbulence.sigma_m_s for {case.planet}")
     n = len(w.altitude_m)
     if n or w.east_m_s or w.north_m_s:
         if not (len(w.east_m_s) == n and len(w.north_m_s) == n):

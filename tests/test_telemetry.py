@@ -78,7 +78,8 @@ def test_channels_topics_fields_and_metadata(run):
                                    "total_inertia_kg_m2"]
     assert fields["/chute/flight"] == ["altitude_m", "airspeed_m_s", "descent_rate_m_s", "mach",
                                        "dynamic_pressure_pa", "reynolds", "density_kg_m3",
-                                       "temperature_k", "wind_east_m_s", "wind_north_m_s"]
+                                       "temperature_k", "wind_east_m_s", "wind_north_m_s",
+                                       "wind_up_m_s"]
     assert fields["/chute/resonance"][:4] == ["natural_frequency_hz", "pvs_frequency_hz",
                                               "frequency_margin_pct", "strouhal"]
     assert summary.statistics.message_count == 7 * len(traj)
@@ -416,6 +417,9 @@ def test_a_v1_log_reads_with_the_renamed_field_under_its_v2_name():
     fresh = chuteviz.simulate(load_case("droptest-ringsail", {"solver.max_time_s": 1.0}))
     assert log.names == fresh.names and len(log) == len(fresh) == 23
     for name in fresh.names:
+        if name == "air_path_m":  # v1 did not record it
+            assert np.all(np.isnan(log[name]))
+            continue
         np.testing.assert_allclose(log[name], fresh[name], rtol=1e-12, atol=0, err_msg=name)
     assert np.all(np.isfinite(log["natural_frequency_ivb_hz"]))
     assert log.termination == "max_time"

@@ -105,7 +105,7 @@ def _frozen(h, p, atm):
 @njit(cache=True, error_model="numpy")
 def _f(x, h, q, table, aero, y, dy, aux, out):
     """Reduced right-hand side at reduced state x (trim attitude: the identity)."""
-    wind = np.zeros((0, 3))
+    wind = np.zeros((0, dyn.WIND_COLUMNS))
     gusts = np.zeros((0, 6))
     g0 = np.zeros(0)
     y[:] = 0.0

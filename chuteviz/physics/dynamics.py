@@ -66,6 +66,7 @@ class KernelParams(NamedTuple):
     ivb_canopy_drag_coefficient: float       # chute C_d of IV.B eqs. 3 and 5
     ivb_canopy_inertia_kg_m2: float          # IV.B eq. 3
     c_t0: float                              # the canopy table's C_T(0)
+    wind_rows: float                         # rows of ``wind`` that are the altitude table
 
 
 _slot = KernelParams._fields.index
@@ -85,6 +86,7 @@ P_FN_MODEL = _slot("natural_frequency_5dof")
 P_APP_HS = _slot("ivb_apparent_mass_per_density_m3")
 P_CD_IVB, P_IC_IVB = _slot("ivb_canopy_drag_coefficient"), _slot("ivb_canopy_inertia_kg_m2")
 P_CT0 = _slot("c_t0")
+P_WIND_ROWS = _slot("wind_rows")
 NP = len(KernelParams._fields)
 
 # derived quantities written by the right-hand side (outputs.AUX_NAMES order) -------------
@@ -98,17 +100,23 @@ A_QDYN, A_MACH, A_RE = _aux("dynamic_pressure_pa"), _aux("mach"), _aux("reynolds
 A_MAPP, A_LP, A_LC = _aux("apparent_mass_kg"), _aux("payload_to_cg_m"), _aux("canopy_to_cg_m")
 A_ITOT = _aux("total_inertia_kg_m2")
 A_WIND_E, A_WIND_N = _aux("wind_east_m_s"), _aux("wind_north_m_s")
+A_WIND_U, A_AIR_PATH = _aux("wind_up_m_s"), _aux("air_path_m")
 NAUX = len(AUX_NAMES)
 
 # out-of-range diagnostics (``diag`` array written by the integrator) --------------------------
 D_CODE, D_VALUE = 0, 1
-DIAG_ATMOSPHERE, DIAG_WIND = 1.0, 2.0
+DIAG_ATMOSPHERE, DIAG_WIND, DIAG_TURBULENCE = 1.0, 2.0, 3.0
 
 # integrator status --------------------------------------------------------------------------
-S_SEGMENT_DONE, S_BUFFER_FULL, S_IMPACT, S_ATMOSPHERE, S_WIND, S_STEP_UNDERFLOW, S_NONFINITE = \
-    range(7)
+S_SEGMENT_DONE, S_BUFFER_FULL, S_IMPACT, S_ATMOSPHERE, S_WIND, S_STEP_UNDERFLOW, S_NONFINITE, \
+    S_TURBULENCE = range(8)
 
 GUST_ONSET, GUST_MAG, GUST_DIR_E, GUST_DIR_N, GUST_SHAPE, GUST_DURATION = range(6)
+#: columns of the two wind tables: (altitude, east, north, sigma_h, sigma_v) and
+#: (air path, east, north, up, unused); see _wind
+WIND_EAST, WIND_NORTH, WIND_SIGMA_H, WIND_SIGMA_V = 1, 2, 3, 4
+WIND_UP = 3
+WIND_COLUMNS = 5
 SHAPE_STEP, SHAPE_ONE_MINUS_COS = 0.0, 1.0
 
 _cg_split = njit(cache=True, error_model="numpy")(_mass.cg_split)
@@ -150,16 +158,32 @@ def _atm(h, p, atm):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _wind(t, h, wind, gusts, gust_t0):
-    """East and north wind [m/s] at altitude h [m] and time t [s] (profile plus gusts), and
-    the gusts' time derivative [m/s^2] (the steady profile has no fluid acceleration)."""
+def _wind(t, h, s, p, wind, gusts, gust_t0):
+    """East, north and up wind [m/s] at altitude h [m], air path s [m] and time t [s], and the
+    gusts' time derivative [m/s^2] (profile and turbulence are steady fields: no fluid
+    acceleration is modelled for them).
+
+    ``wind`` holds two tables (WIND_* columns): its first ``p[P_WIND_ROWS]`` rows are by
+    altitude (profile east/north and the turbulence intensities), the rest, if any, the
+    unit-variance turbulence by air path (chuteviz.physics.turbulence).
+    """
     we = 0.0
     wn = 0.0
+    wu = 0.0
     ae = 0.0
     an = 0.0
-    if wind.shape[0] > 0:
-        we = np.interp(h, wind[:, 0], wind[:, 1])
-        wn = np.interp(h, wind[:, 0], wind[:, 2])
+    nh = min(int(p[P_WIND_ROWS]), wind.shape[0])
+    if nh > 0:
+        alt = wind[:nh]
+        we = np.interp(h, alt[:, 0], alt[:, WIND_EAST])
+        wn = np.interp(h, alt[:, 0], alt[:, WIND_NORTH])
+        if wind.shape[0] > nh:
+            path = wind[nh:]
+            sh = np.interp(h, alt[:, 0], alt[:, WIND_SIGMA_H])
+            we += sh * np.interp(s, path[:, 0], path[:, WIND_EAST])
+            wn += sh * np.interp(s, path[:, 0], path[:, WIND_NORTH])
+            wu = np.interp(h, alt[:, 0], alt[:, WIND_SIGMA_V]) * np.interp(
+                s, path[:, 0], path[:, WIND_UP])
     for k in range(gusts.shape[0]):
         t0 = gust_t0[k]
         if np.isnan(t0) or t < t0:
@@ -181,7 +205,7 @@ def _wind(t, h, wind, gusts, gust_t0):
         wn += s * gusts[k, GUST_DIR_N]
         ae += ds * gusts[k, GUST_DIR_E]
         an += ds * gusts[k, GUST_DIR_N]
-    return we, wn, ae, an
+    return we, wn, wu, ae, an
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -200,7 +224,8 @@ def out_of_range(aux, p, atm, wind):
     Returns
     -------
     code, altitude_m
-        0 if inside, else DIAG_ATMOSPHERE or DIAG_WIND and the offending altitude [m].
+        0 if inside, else DIAG_ATMOSPHERE or DIAG_WIND and the offending altitude [m], or
+        DIAG_TURBULENCE and the air path [m] past the end of the turbulence table.
     """
     lo = min(aux[A_H_CANOPY], aux[A_H_PAYLOAD])
     hi = max(aux[A_H_CANOPY], aux[A_H_PAYLOAD])
@@ -211,12 +236,14 @@ def out_of_range(aux, p, atm, wind):
         return DIAG_ATMOSPHERE, lo
     if hi > a_hi + tol:
         return DIAG_ATMOSPHERE, hi
-    n = wind.shape[0]
+    n = min(int(p[P_WIND_ROWS]), wind.shape[0])
     if n > 0:
         if lo < wind[0, 0] - tol:
             return DIAG_WIND, lo
         if hi > wind[n - 1, 0] + tol:
             return DIAG_WIND, hi
+        if wind.shape[0] > n and aux[A_AIR_PATH] > wind[wind.shape[0] - 1, 0]:
+            return DIAG_TURBULENCE, aux[A_AIR_PATH]
     return 0.0, 0.0
 
 
@@ -263,10 +290,12 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux):
 
     # canopy air-relative velocity at the CP, body axes: v + omega x r_c - wind,
     # omega = (P, Q, 0), r_c = (0, 0, -L_c)
-    we, wn, ae, an = _wind(t, h_c, wind, gusts, gust_t0)
-    wbx = r00 * wn + r10 * we          # R^T (wn, we, 0)
-    wby = r01 * wn + r11 * we
-    wbz = r02 * wn + r12 * we
+    # air path flown so far: the shedding phase is 2 pi St / d_p times it (dy[12] below)
+    s_air = y[12] * p[P_DP] / (2.0 * np.pi * p[P_ST])
+    we, wn, wu, ae, an = _wind(t, h_c, s_air, p, wind, gusts, gust_t0)
+    wbx = r00 * wn + r10 * we - r20 * wu          # R^T (wn, we, -wu): NED
+    wby = r01 * wn + r11 * we - r21 * wu
+    wbz = r02 * wn + r12 * we - r22 * wu
     vcx = u - qq * l_c - wbx
     vcy = v + pp * l_c - wby
     vcz = ww - wbz
@@ -313,10 +342,10 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux):
     fpz = 0.0
     if p[P_CDA] > 0.0:
         rho_p = _density(h_p, p, atm)
-        we_p, wn_p, _, _ = _wind(t, h_p, wind, gusts, gust_t0)
-        vpx = u + qq * l_p - (r00 * wn_p + r10 * we_p)
-        vpy = v - pp * l_p - (r01 * wn_p + r11 * we_p)
-        vpz = ww - (r02 * wn_p + r12 * we_p)
+        we_p, wn_p, wu_p, _, _ = _wind(t, h_p, s_air, p, wind, gusts, gust_t0)
+        vpx = u + qq * l_p - (r00 * wn_p + r10 * we_p - r20 * wu_p)
+        vpy = v - pp * l_p - (r01 * wn_p + r11 * we_p - r21 * wu_p)
+        vpz = ww - (r02 * wn_p + r12 * we_p - r22 * wu_p)
         k = -0.5 * rho_p * p[P_CDA] * np.sqrt(vpx * vpx + vpy * vpy + vpz * vpz)
         fpx, fpy, fpz = k * vpx, k * vpy, k * vpz
 
@@ -367,6 +396,8 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux):
     aux[A_ITOT] = i_tot
     aux[A_WIND_E] = we
     aux[A_WIND_N] = wn
+    aux[A_WIND_U] = wu
+    aux[A_AIR_PATH] = s_air
 
 
 # ------------------------------------------------------------------------------------------
@@ -538,7 +569,9 @@ def _range_status(aux, p, atm, wind, diag):
         return -1
     diag[D_CODE] = code
     diag[D_VALUE] = value
-    return S_ATMOSPHERE if code == DIAG_ATMOSPHERE else S_WIND
+    if code == DIAG_ATMOSPHERE:
+        return S_ATMOSPHERE
+    return S_WIND if code == DIAG_WIND else S_TURBULENCE
 
 
 @njit(cache=True, error_model="numpy", inline="always")

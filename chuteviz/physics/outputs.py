@@ -10,7 +10,7 @@ AUX_NAMES = ("altitude_m", "canopy_altitude_m", "payload_altitude_m", "density_k
              "speed_of_sound_m_s", "viscosity_pa_s", "temperature_k", "airspeed_m_s",
              "total_angle_of_attack_rad", "dynamic_pressure_pa", "mach", "reynolds",
              "apparent_mass_kg", "payload_to_cg_m", "canopy_to_cg_m", "total_inertia_kg_m2",
-             "wind_east_m_s", "wind_north_m_s")
+             "wind_east_m_s", "wind_north_m_s", "wind_up_m_s", "air_path_m")
 
 #: Output columns written for every sample, in order.
 OUTPUT_NAMES = (

@@ -18,7 +18,7 @@ import numpy as np
 
 from chuteviz.case import Case
 from chuteviz.errors import AtmosphereRangeError, CaseError
-from chuteviz.physics import aero, atmosphere, mass, shedding
+from chuteviz.physics import aero, atmosphere, mass, shedding, turbulence
 from chuteviz.physics import dynamics as dyn
 from chuteviz.physics.planets import PLANETS
 from chuteviz.physics.shedding import PendulumParameters
@@ -194,8 +194,8 @@ class PackedCase:
                 self.wind, self.gusts, g0, dy, aux)
         code, value = dyn.out_of_range(aux, self.params, self.atm, self.wind)
         if code != 0.0:
-            where = (f"'{self.atmosphere_name}' atmosphere" if code == dyn.DIAG_ATMOSPHERE
-                     else "wind profile")
+            where = {dyn.DIAG_ATMOSPHERE: f"'{self.atmosphere_name}' atmosphere",
+                     dyn.DIAG_WIND: "wind profile"}.get(code, "turbulence field (air path)")
             raise AtmosphereRangeError(f"altitude {value:.6g} m is outside the {where}")
         return dy, aux
 
@@ -219,10 +219,10 @@ def _check_release(case: Case, model) -> None:
                         f"distance ({c.trailing_distance_m:g} m) of the ground; start higher")
 
 
-def _wind_table(case: Case) -> np.ndarray:
-    """(altitude, east, north) rows of the wind profile [m, m/s], checked to cover the
-    flight from the ground to the canopy at release (no extrapolation is done)."""
-    w, top = case.wind, case.initial.altitude_m + case.canopy.trailing_distance_m
+def _profile(case: Case, top_m: float) -> np.ndarray | None:
+    """(altitude, east, north) rows of the steady wind profile, checked to cover the flight
+    from the ground to ``top_m`` (no extrapolation is done); None without a profile."""
+    w = case.wind
     if w.profile:
         prof = WindProfile.from_csv(w.profile)
         wind = np.column_stack([prof.altitude_m, prof.east_m_s, prof.north_m_s])
@@ -231,12 +231,53 @@ def _wind_table(case: Case) -> np.ndarray:
         wind = np.column_stack([w.altitude_m, w.east_m_s, w.north_m_s]).astype(float)
         key = "wind.altitude_m"
     else:
-        return np.zeros((0, 3))
-    if wind[0, 0] > 0.0 or wind[-1, 0] < top:
+        return None
+    if wind[0, 0] > 0.0 or wind[-1, 0] < top_m:
         raise CaseError(key, f"the wind profile covers {wind[0, 0]:g} to {wind[-1, 0]:g} m "
-                        f"but the system flies from 0 to {top:g} m; extend it (no "
+                        f"but the system flies from 0 to {top_m:g} m; extend it (no "
                         "extrapolation is done)")
-    return np.ascontiguousarray(wind)
+    return wind
+
+
+#: Length of a run's turbulence field, in release altitudes: the air path of a descent is
+#: its altitude drop plus what turbulence and coning add; a run that flies farther stops
+#: with an error rather than reusing the field.
+TURBULENCE_PATH_FACTOR = 3.0
+
+
+def _wind_table(case: Case, model) -> tuple[np.ndarray, int]:
+    """The kernel's wind array and how many of its rows are the altitude table.
+
+    The altitude table has the profile (east, north) and the Dryden intensities; with
+    turbulence it is on the turbulence grid (the profile resampled onto it) up to the
+    atmosphere's top, and the unit-variance field by air path follows it
+    (:func:`chuteviz.physics.dynamics._wind`).
+    """
+    top = case.initial.altitude_m + case.canopy.trailing_distance_m
+    wind = _profile(case, top)
+    t = case.wind.turbulence
+    if not t.enabled:
+        if wind is None:
+            return np.zeros((0, dyn.WIND_COLUMNS)), 0
+        table = np.zeros((len(wind), dyn.WIND_COLUMNS))
+        table[:, :3] = wind
+        return table, len(table)
+    field_top = model.altitude_range_m[1] - case.ground_elevation_m
+    if wind is not None:
+        field_top = min(field_top, float(wind[-1, 0]))
+    h, sigma_h, sigma_v = turbulence.intensity_table(field_top, t.intensity, t.sigma_m_s)
+    alt = np.zeros((len(h), dyn.WIND_COLUMNS))
+    alt[:, 0], alt[:, dyn.WIND_SIGMA_H], alt[:, dyn.WIND_SIGMA_V] = h, sigma_h, sigma_v
+    if wind is not None:
+        alt[:, dyn.WIND_EAST] = np.interp(h, wind[:, 0], wind[:, 1])
+        alt[:, dyn.WIND_NORTH] = np.interp(h, wind[:, 0], wind[:, 2])
+    s, east, north, up = turbulence.path_field(
+        TURBULENCE_PATH_FACTOR * top, case.initial.altitude_m, np.random.default_rng(t.seed),
+        t.intensity, t.sigma_m_s)
+    path = np.zeros((len(s), dyn.WIND_COLUMNS))
+    path[:, 0], path[:, dyn.WIND_EAST], path[:, dyn.WIND_NORTH], path[:, dyn.WIND_UP] = \
+        s, east, north, up
+    return np.ascontiguousarray(np.vstack([alt, path])), len(alt)
 
 
 def _gust_table(case: Case) -> np.ndarray:
@@ -258,7 +299,7 @@ def _gust_table(case: Case) -> np.ndarray:
 
 
 def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float,
-                  table: aero.CanopyAero) -> dyn.KernelParams:
+                  table: aero.CanopyAero, wind_rows: int = 0) -> dyn.KernelParams:
     """The kernel's parameter record of a case, for its sampled atmosphere and aero table."""
     c, pl, r = case.canopy, case.payload, case.resonance
     ivb = resonance_inputs(case).ivb
@@ -283,7 +324,7 @@ def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float
         ivb_apparent_mass_per_density_m3=ivb.apparent_mass_per_density_m3,
         ivb_canopy_drag_coefficient=r.canopy_drag_coefficient or table.c_t0,
         ivb_canopy_inertia_kg_m2=ivb.canopy_inertia_kg_m2,
-        c_t0=table.c_t0)
+        c_t0=table.c_t0, wind_rows=float(wind_rows))
 
 
 def pack(case: Case) -> PackedCase:
@@ -299,8 +340,8 @@ def pack(case: Case) -> PackedCase:
     _check_release(case, model)
     h0, dh, atm_table = _atmosphere_grid(model)
     table = aero_for(case)
-    wind = _wind_table(case)
+    wind, wind_rows = _wind_table(case, model)
     gusts = _gust_table(case)
-    params = np.array(kernel_params(case, h0, dh, table), dtype=float)
+    params = np.array(kernel_params(case, h0, dh, table, wind_rows), dtype=float)
     aero_grid = np.ascontiguousarray(np.column_stack([table.grid_c_t, table.grid_c_n]))
     return PackedCase(case, params, atm_table, aero_grid, wind, gusts, model.name, table.name)

@@ -55,11 +55,15 @@ def ensure_compiled() -> float:
 def _run_info(case: Case, packed: PackedCase) -> dict[str, Any]:
     s = case.solver
     r = case.resonance
-    seeded = r.shedding_force_coefficient > 0 and r.shedding_direction == "rotating"
+    seeds = []
+    if r.shedding_force_coefficient > 0 and r.shedding_direction == "rotating":
+        seeds.append(f"resonance.seed={r.seed}")
+    if case.wind.turbulence.enabled:
+        seeds.append(f"wind.turbulence.seed={case.wind.turbulence.seed}")
     return {
         "chuteviz_version": __version__,
         "equations": case.equations,
-        "random_seed": str(r.seed) if seeded else "",
+        "random_seed": "; ".join(seeds),
         "atmosphere": packed.atmosphere_name,
         "aero": packed.aero_name,
         "solver": {"method": "Dormand-Prince 5(4)", "rtol": s.rtol, "atol": s.atol,
@@ -134,6 +138,11 @@ def _termination(run: _Integration, status: int) -> str | None:
     if status == dyn.S_BUFFER_FULL:
         run.grow()
         return None
+    if status == dyn.S_TURBULENCE:
+        raise IntegrationError(
+            f"at t = {run.t:.2f} s the canopy has flown {run.diag[1]:.6g} m through the air, "
+            "past the end of its turbulence field (three times the release altitude); the "
+            "descent is held up far longer than a descent should be")
     if status in (dyn.S_ATMOSPHERE, dyn.S_WIND):
         where = (f"'{run.packed.atmosphere_name}' atmosphere" if status == dyn.S_ATMOSPHERE
                  else "wind profile")

@@ -9,8 +9,10 @@ or remove fields. Renaming one is a new package.
 
 ``chuteviz.v2`` differs from ``chuteviz.v1`` by one field name, at the same number:
 ``Resonance.natural_frequency_seed_hz`` became ``natural_frequency_ivb_hz`` (the seed
-paper's Section IV.B chain; "seed" now means only random seeds). v1 logs still read, with
-that field under its v2 name (:data:`V1_FIELD_NAMES`).
+paper's Section IV.B chain; "seed" now means only random seeds), and by two appended fields,
+``FlightState.wind_up_m_s`` and ``State.air_path_m`` (turbulence). v1 logs still read, with
+the renamed field under its v2 name (:data:`V1_FIELD_NAMES`) and the new ones at their v1
+values (:data:`V1_ABSENT_FIELDS`).
 
 ``/tf`` is the Foxglove ``foxglove.FrameTransforms`` schema, so Foxglove and Rerun can
 place the frames; its layout is fixed by Foxglove.
@@ -29,6 +31,9 @@ PROTO_FILE = "chuteviz/v2/chute.proto"
 READABLE_PACKAGES = ("chuteviz.v2", "chuteviz.v1")
 #: v2 field name -> its name in chuteviz.v1 (same field number), where they differ.
 V1_FIELD_NAMES = {"natural_frequency_ivb_hz": "natural_frequency_seed_hz"}
+#: v2 fields that v1 logs do not have, and the value they read as there: v1 had no vertical
+#: wind, so it was exactly 0; the air path it did not record.
+V1_ABSENT_FIELDS = {"wind_up_m_s": 0.0, "air_path_m": float("nan")}
 DEG = 180.0 / np.pi
 
 
@@ -99,6 +104,8 @@ CHANNELS: tuple[Channel, ...] = (
         F("temperature_k", "temperature_k", "K", "air temperature at the canopy"),
         F("wind_east_m_s", "wind_east_m_s", "m/s", "wind at the canopy, east component"),
         F("wind_north_m_s", "wind_north_m_s", "m/s", "wind at the canopy, north component"),
+        F("wind_up_m_s", "wind_up_m_s", "m/s",
+          "wind at the canopy, up component (turbulence; not in chuteviz.v1)"),
     )),
     Channel("/chute/state", "State",
             "chuteviz extension: the rest of the state, so that a log rebuilds the whole "
@@ -116,6 +123,8 @@ CHANNELS: tuple[Channel, ...] = (
         F("payload_altitude_m", "payload_altitude_m", "m", "payload height above ground"),
         F("shedding_phase_rad", "shedding_phase_rad", "rad", "vortex-shedding phase, 2 pi "
           "times the integral of f_PVS"),
+        F("air_path_m", "air_path_m", "m", "distance the canopy has flown through the air, "
+          "where the turbulence field is read (not in chuteviz.v1)"),
     )),
     Channel("/chute/resonance", "Resonance",
             "Vortex-shedding frequency against the pendulum frequency (seed IV.B), at the "

@@ -277,6 +277,8 @@ def _check_schema(scan_: Scan, chan: _Chan) -> dict[str, tuple[int, int]]:
     double = 1  # FieldDescriptorProto.TYPE_DOUBLE
     fields = {}
     for name in ["t_s"] + [f.name for f in expected.fields]:
+        if package == "chuteviz.v1" and name in chm.V1_ABSENT_FIELDS:
+            continue
         on_wire = chm.wire_name(name, package)
         if on_wire not in wire or wire[on_wire][1] != double:
             raise McapError(f"{scan_.path}: schema '{schema[0]}' of {chan.topic} has no double "
@@ -297,8 +299,7 @@ def _messages(scan_: Scan, cid: int):
 
 def _decode_custom(scan_: Scan, chan: _Chan) -> dict[str, np.ndarray]:
     fields = _check_schema(scan_, chan)
-    expected = chm.channel(chan.topic)
-    names = ["t_s"] + [f.name for f in expected.fields]
+    names = list(fields)  # t_s, then the fields the file's schema version has
     numbers = np.array([fields[nm][0] for nm in names])
     number_to_slot = np.full(int(numbers.max()) + 1, -1, dtype=np.int64)
     number_to_slot[numbers] = np.arange(len(names))
@@ -307,7 +308,11 @@ def _decode_custom(scan_: Scan, chan: _Chan) -> dict[str, np.ndarray]:
     bad = _wire.decode_doubles(buf, offs, lens, number_to_slot, out)
     if bad >= 0:
         raise McapError(f"{scan_.path}: message {bad} on {chan.topic} is not valid protobuf")
-    return dict(zip(names, out))
+    decoded = dict(zip(names, out))
+    for f in chm.channel(chan.topic).fields:  # fields an older schema version lacks
+        if f.name not in decoded:
+            decoded[f.name] = np.full(len(offs), chm.V1_ABSENT_FIELDS[f.name])
+    return decoded
 
 
 def _decode_tf(scan_: Scan, chan: _Chan) -> dict[str, np.ndarray]:
@@ -442,6 +447,7 @@ def read_mcap(path: str | Path) -> Trajectory:
     info: dict[str, Any] = {
         "chuteviz_version": meta.get("chuteviz", {}).get("version", ""),
         "equations": meta.get("chuteviz", {}).get("equations", case.equations),
+        "random_seed": meta.get("chuteviz", {}).get("random_seed", ""),
         "mcap": {"path": s.path, "complete": s.complete, "problem": s.problem,
                  "chunks": s.chunks, "damaged_chunks": s.bad_chunks},
     }

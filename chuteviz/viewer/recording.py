@@ -232,7 +232,7 @@ def log_run_samples(rec: rr.RecordingStream, style: RunStyle, cols: Mapping[str,
     axis = canopy - payload
     axis /= np.linalg.norm(axis, axis=1)[:, None]
     _points(rec, f"{base}/trace", trail_idx, (canopy + style.tip_beyond_cp_m * axis)[keep])
-    wind = np.column_stack([cols["wind_east_m_s"], cols["wind_north_m_s"], np.zeros(n)])
+    wind = np.column_stack([cols["wind_east_m_s"], cols["wind_north_m_s"], cols["wind_up_m_s"]])
     if np.any(wind):
         rec.send_columns(f"{base}/wind", indexes=idx, columns=rr.Arrows3D.columns(
             origins=canopy + np.array([0.0, 0.0, 12.0]), vectors=wind).partition([1] * n))
