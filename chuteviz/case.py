@@ -144,6 +144,10 @@ class GustSpec:
                               finite=False)
 
 
+#: Highest output rate [Hz]: 1 kHz is 50x the default and 1.2 GB for a 40-minute descent
+#: (61 float64 columns); one integrator step may hold up to max_step_s x rate samples.
+MAX_OUTPUT_RATE_HZ = 1000.0
+
 #: Turbulence levels of MIL-F-8785C (docs/case-files.md); "none" switches turbulence off.
 TURBULENCE_INTENSITIES = ("none", "light", "moderate", "severe")
 
@@ -219,7 +223,8 @@ class SolverSpec:
     rtol: float = _spec(1e-8, _in_range(1e-13, 1e-3, "", lo_open=False), "relative tolerance")
     atol: float = _spec(1e-8, _positive(""), "absolute tolerance (SI units of each state)")
     max_step_s: float = _spec(1.0, _positive("s"), "largest step [s]")
-    output_rate_hz: float = _spec(20.0, _positive("Hz"), "output sample rate [Hz]")
+    output_rate_hz: float = _spec(20.0, _in_range(0.0, MAX_OUTPUT_RATE_HZ, "Hz", lo_open=True),
+                                  "output sample rate [Hz]")
     max_time_s: float = _spec(36000.0, _positive("s"), "give up if not landed by then [s]")
 
 

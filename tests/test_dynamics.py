@@ -262,3 +262,29 @@ def test_kernel_output_slots_follow_the_column_names():
     traj = chuteviz.simulate(load_case("baseline", {"solver.max_time_s": 1.0}))
     for name in OUTPUT_NAMES:
         assert np.all(np.isfinite(traj[name])), name
+
+
+def test_samples_due_at_release_beyond_one_tile_are_flushed_not_overrun():
+    """Samples closer than the kernel's time tolerance (1e-12 s) are all due at t = 0: with
+    1e-14 s apart that is 101 of them, more than the 64-row tile. They must be flushed into
+    the output in order (this once overran the tile and corrupted the heap). The case limit
+    on output_rate_hz keeps runs far from this; here the kernel is called directly."""
+    from chuteviz.physics import dynamics as dyn
+    from chuteviz.simulation import pack
+
+    packed = pack(load_case("baseline"))
+    y = packed.initial_state()
+    out = np.full((dyn.NOUT, 512), np.nan)
+    t, h, k_out, n, status = dyn.integrate(
+        y, np.zeros(dyn.NY), True, 0.0, 0.01, 1.0, 0, 1e-14, out, 0, 1e-8, 1e-8, 1.0,
+        packed.params, packed.atm, packed.aero, packed.wind, packed.gusts,
+        np.full(0, np.nan), np.zeros(3, dtype=np.int64), np.zeros(2))
+    assert n == k_out == 101 and status == dyn.S_BUFFER_FULL
+    np.testing.assert_allclose(out[dyn.O_TIME, :n], np.arange(n) * 1e-14, rtol=0, atol=1e-28)
+    assert np.all(out[dyn.O_CG_E, :n] == 0.0) and np.all(np.isnan(out[:, n:]))
+
+
+def test_output_rate_is_bounded():
+    with pytest.raises(chuteviz.ChutevizError, match=r"solver.output_rate_hz: must be in "
+                                                     r"\(0, 1000\] Hz"):
+        load_case("baseline", {"solver.output_rate_hz": 1e14})

@@ -720,12 +720,17 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
         rs = _range_status(aux, p, atm, wind, diag)
         if rs >= 0:
             return t, h, k_out, rows, rs
-        # a sample due exactly now
+        # a sample due exactly now (several, if samples are closer than the time tolerance;
+        # the tile is flushed as it fills, as in the step loop)
         while k_out * dt_out <= t + 1e-12 * max(1.0, t):
             _emit(k_out * dt_out, y, p, atm, aero, wind, gusts, gust_t0, tile[tn], ytmp,
                   scratch, aux)
             tn += 1
             k_out += 1
+            if tn == _TILE:
+                _flush(tile, tn, out, out0 + rows)
+                rows += tn
+                tn = 0
 
     while t < t_end:
         if rows + tn + room > max_rows:
