@@ -114,6 +114,28 @@ class CanopySpec:
                                            "C_HS in m_A = C_HS rho (2/3) pi (d_p/2)^3 (seed IV.B)")
     projected_diameter_ratio: float = _spec(0.70, _in_range(0.0, 1.0, "", lo_open=True),
                                             "d_p / D0 [-]; representative (sources: 0.65-0.75)")
+    mass_scaling: str = _spec("fixed", _one_of(("fixed", "cubic")),
+                              "fixed: mass_kg and inertia_kg_m2 as given; cubic: given at "
+                              "reference_diameter_m, scaled by (D0/D_ref)^3 and ^5 (seed III.D)")
+    reference_diameter_m: float = _spec(33.5, _positive("m"),
+                                        "D_ref of mass_scaling = cubic [m] (Table 1)")
+
+    @property
+    def structural_mass_kg(self) -> float:
+        """m_c [kg]: ``mass_kg``, scaled with the diameter cubed under ``cubic`` scaling (the
+        seed, III.D: "the mass of the canopy increases by the diameter cubed")."""
+        if self.mass_scaling == "cubic":
+            return self.mass_kg * (self.diameter_m / self.reference_diameter_m) ** 3
+        return self.mass_kg
+
+    @property
+    def structural_inertia_kg_m2(self) -> float:
+        """The canopy's own inertia [kg m^2]: ``inertia_kg_m2``, scaled as mass times length
+        squared, (D0/D_ref)^5, under ``cubic`` scaling (an assumption: a geometrically similar
+        canopy)."""
+        if self.mass_scaling == "cubic":
+            return self.inertia_kg_m2 * (self.diameter_m / self.reference_diameter_m) ** 5
+        return self.inertia_kg_m2
 
 
 @dataclass(frozen=True)
@@ -258,6 +280,11 @@ class Case:
         for key, value in overrides.items():
             _set_path(data, key, value)
         return case_from_dict(data)
+
+    @property
+    def system_mass_kg(self) -> float:
+        """m_sys = m_p + m_c [kg] (seed Section II), without the apparent mass."""
+        return self.payload.mass_kg + self.canopy.structural_mass_kg
 
     def to_toml(self) -> str:
         """The case as TOML text that :func:`case_from_dict` reads back to an equal case."""

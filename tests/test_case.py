@@ -130,3 +130,24 @@ def test_simulation_time_checks_name_the_key():
 
 def test_default_case_is_the_baseline_system():
     assert Case().payload == load_case("baseline").payload
+
+
+def test_cubic_mass_scaling_follows_the_diameter():
+    """Seed III.D: canopy mass grows with the diameter cubed. At the reference diameter the
+    scaled and fixed cases are the same system; at twice it the mass is 8x and the inertia
+    32x (mass times length squared), and the system mass with it."""
+    fixed = load_case("baseline", {"canopy.diameter_m": 67.0})
+    cubic = load_case("baseline", {"canopy.diameter_m": 67.0, "canopy.mass_scaling": "cubic"})
+    assert fixed.canopy.structural_mass_kg == 150.0
+    assert cubic.canopy.structural_mass_kg == pytest.approx(8 * 150.0, rel=1e-12)
+    assert cubic.canopy.structural_inertia_kg_m2 == pytest.approx(32 * 10500.0, rel=1e-12)
+    assert cubic.system_mass_kg == pytest.approx(1300.0 + 1200.0, rel=1e-12)
+    same = load_case("baseline", {"canopy.mass_scaling": "cubic"})
+    assert same.canopy.structural_mass_kg == 150.0
+    assert same.canopy.structural_inertia_kg_m2 == 10500.0
+    # and it reaches the integrator: at 80 km (m_app / m_c < 1e-3) the payload sits
+    # L (m_c + m_app) / m_tot from the CG, 60 * 1200 / 2500 = 28.8 m (0.1 %)
+    import chuteviz
+
+    traj = chuteviz.simulate(cubic.with_overrides({"solver.max_time_s": 0.1}))
+    assert traj.payload_to_cg_m[0] == pytest.approx(28.8, rel=1e-3)

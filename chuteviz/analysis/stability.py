@@ -306,7 +306,7 @@ def _speed_guess(case: Case, packed: PackedCase, altitudes_m, alpha_t) -> np.nda
         raise StabilityError(f"canopy.aero: C_T = {ct:g} at the trim angle "
                              f"{math.degrees(alpha_t):.1f} deg; no steady descent exists")
     rho = np.array([float(_density_at(packed, h)) for h in altitudes_m])
-    return shedding.steady_descent_velocity(rho, case.payload.mass_kg + case.canopy.mass_kg,
+    return shedding.steady_descent_velocity(rho, case.system_mass_kg,
                                             drag_area_m2(case, ct), gravity_for(case))
 
 

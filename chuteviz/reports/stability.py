@@ -70,7 +70,7 @@ def verdict(profile: st.ModeProfile) -> list[str]:
         lines.append(f"UNSTABLE below {cross / 1e3:.2f} km: the {st.MODE_TITLES[worst]} mode "
                      f"becomes {kind}; there m_app = {m_app:.0f} kg "
                      f"against m_p + m_c = "
-                     f"{profile.case.payload.mass_kg + profile.case.canopy.mass_kg:.0f} kg")
+                     f"{profile.case.system_mass_kg:.0f} kg")
         g = np.nanmax(m.growth_rate_1_s[below])
         lines.append(f"fastest growth {g:.3f} 1/s (amplitude doubles in "
                      f"{math.log(2) / g:.1f} s) near the ground")

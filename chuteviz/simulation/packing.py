@@ -86,7 +86,7 @@ def steady_descent_q_pa(case: Case) -> float:
     """Dynamic pressure of the case's steady descent at alpha = 0, drag = weight [Pa]
     (:func:`chuteviz.physics.shedding.steady_dynamic_pressure`)."""
     return float(shedding.steady_dynamic_pressure(
-        case.payload.mass_kg + case.canopy.mass_kg, drag_area_m2(case), gravity_for(case)))
+        case.system_mass_kg, drag_area_m2(case), gravity_for(case)))
 
 
 @dataclass(frozen=True)
@@ -120,12 +120,12 @@ def resonance_inputs(case: Case, strouhal: float | None = None) -> ResonanceInpu
     s0 = float(aero.reference_area_m2(c.diameter_m))
     g = gravity_for(case)
     ivb = PendulumParameters(
-        p.mass_kg, p.inertia_kg_m2, p.drag_area_m2, c.mass_kg,
-        float(shedding.canopy_inertia_ivb(c.mass_kg, cd, c.diameter_m)), cd * s0,
+        p.mass_kg, p.inertia_kg_m2, p.drag_area_m2, c.structural_mass_kg,
+        float(shedding.canopy_inertia_ivb(c.structural_mass_kg, cd, c.diameter_m)), cd * s0,
         float(mass.apparent_mass_half_sphere(1.0, c.half_sphere_coefficient, dp)),
         c.trailing_distance_m, g)
-    five = PendulumParameters(p.mass_kg, p.inertia_kg_m2, p.drag_area_m2, c.mass_kg,
-                              c.inertia_kg_m2, ct0 * s0, apparent_mass_per_density(case),
+    five = PendulumParameters(p.mass_kg, p.inertia_kg_m2, p.drag_area_m2, c.structural_mass_kg,
+                              c.structural_inertia_kg_m2, ct0 * s0, apparent_mass_per_density(case),
                               c.trailing_distance_m, g)
     return ResonanceInputs(st, r.natural_frequency, dp, c.diameter_m, g, ivb, five, cd)
 
@@ -305,8 +305,8 @@ def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float
     ivb = resonance_inputs(case).ivb
     az0, rate = shedding_direction(case)
     return dyn.KernelParams(
-        payload_mass_kg=pl.mass_kg, canopy_mass_kg=c.mass_kg,
-        payload_inertia_kg_m2=pl.inertia_kg_m2, canopy_inertia_kg_m2=c.inertia_kg_m2,
+        payload_mass_kg=pl.mass_kg, canopy_mass_kg=c.structural_mass_kg,
+        payload_inertia_kg_m2=pl.inertia_kg_m2, canopy_inertia_kg_m2=c.structural_inertia_kg_m2,
         trailing_distance_m=c.trailing_distance_m,
         reference_area_m2=float(aero.reference_area_m2(c.diameter_m)),
         nominal_diameter_m=c.diameter_m,
