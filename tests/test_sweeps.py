@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from conftest import REPO
 
+import chuteviz
 from chuteviz.analysis import metrics as m
 from chuteviz.case import load_case
 from chuteviz.simulation import steady_descent_q_pa
@@ -387,3 +388,21 @@ def test_payload_mass_example_through_the_cli(tmp_path):
     assert (tmp_path / "pm" / "sweep-payload-mass_kg.png").stat().st_size > 10000
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
     assert r.returncode == 0 and "14 from an earlier run" in r.stdout
+
+
+def test_each_case_meets_its_own_turbulence(tmp_path):
+    """With turbulence on, case i's field comes from its own SeedSequence seed (docs/
+    sweeps.md), so two cases at the same grid point differ, and rerunning a case with the
+    seed the results table gives reproduces its metrics exactly."""
+    text = ('name = "turb"\nbase = "baseline"\n[set]\n"initial.altitude_m" = 2000.0\n'
+            '"wind.turbulence.intensity" = "light"\n[monte_carlo]\nn = 2\n'
+            '[monte_carlo.dispersions]\n"payload.mass_kg" = { distribution = "uniform", '
+            'low = 1299.0, high = 1301.0 }\n')
+    spec = load_sweep(_write(tmp_path, text))
+    res = run_sweep(spec, tmp_path / "out", workers=1)
+    a, b = res.rows
+    assert a["seed"] != b["seed"]
+    assert a["metrics"]["max_alpha_10_0km_deg"] != b["metrics"]["max_alpha_10_0km_deg"]
+    again = chuteviz.simulate(load_case("baseline", {
+        **a["params"], "resonance.seed": a["seed"], "wind.turbulence.seed": a["seed"]}))
+    assert case_metrics(again)["max_alpha_10_0km_deg"] == a["metrics"]["max_alpha_10_0km_deg"]

@@ -43,6 +43,8 @@ def run_case(job: Job) -> dict:
     try:
         case = job.base.with_overrides({**job.task.overrides, "resonance.seed": job.task.seed,
                                         "name": f"{job.sweep_name}-{job.task.index:05d}"})
+        if case.wind.turbulence.enabled and "wind.turbulence.seed" not in job.task.overrides:
+            case = case.with_overrides({"wind.turbulence.seed": job.task.seed})
         traj = simulate(case)
         row["metrics"] = case_metrics(traj, job.settings)
         if traj.termination != "impact":
