@@ -114,6 +114,9 @@ class CanopySpec:
                                            "C_HS in m_A = C_HS rho (2/3) pi (d_p/2)^3 (seed IV.B)")
     projected_diameter_ratio: float = _spec(0.70, _in_range(0.0, 1.0, "", lo_open=True),
                                             "d_p / D0 [-]; representative (sources: 0.65-0.75)")
+    aoa_reference: str = _spec("canopy", _one_of(("canopy", "cg")),
+                               "where alpha_tot and q are taken: canopy (its CP velocity, "
+                               "with the rotation's omega x r) or cg (the system CG's)")
     mass_scaling: str = _spec("fixed", _one_of(("fixed", "cubic")),
                               "fixed: mass_kg and inertia_kg_m2 as given; cubic: given at "
                               "reference_diameter_m, scaled by (D0/D_ref)^3 and ^5 (seed III.D)")
@@ -144,7 +147,10 @@ class InitialSpec:
 
     altitude_m: float = _spec(80000.0, _positive("m"), "CG altitude above ground [m] (Table 2)")
     velocity_m_s: tuple[float, float, float] = _spec(
-        (0.0, 0.0, 100.0), None, "CG velocity in body axes (U, V, W) [m/s] (Table 2)")
+        (0.0, 0.0, 100.0), None, "CG velocity (U, V, W) [m/s] (Table 2), in velocity_frame")
+    velocity_frame: str = _spec("body", _one_of(("body", "ned")),
+                                "body: along the (tilted) body axes, so alpha_tot = 0 at "
+                                "release; ned: north, east, down (Table 2 read as vertical)")
     pitch_deg: float = _spec(0.0, None, "theta, rotation about body Y2 [deg]")
     yaw_deg: float = _spec(0.0, None, "phi, rotation about body X3 [deg] (seed's 'yaw')")
     heading_deg: float = _spec(0.0, None, "psi, rotation about the vertical Z1 [deg]")

@@ -288,3 +288,33 @@ def test_output_rate_is_bounded():
     with pytest.raises(chuteviz.ChutevizError, match=r"solver.output_rate_hz: must be in "
                                                      r"\(0, 1000\] Hz"):
         load_case("baseline", {"solver.output_rate_hz": 1e14})
+
+
+def test_initial_velocity_along_the_axis_or_vertical():
+    """Table 2's [0 0 100] m/s in body axes starts the tilted system with alpha_tot = 0;
+    read as north-east-down (vertical), the canopy meets the air at the tilt, 10 deg, and
+    the speed is the same 100 m/s (1e-12)."""
+    body = chuteviz.simulate(load_case("pitch-10", {"solver.max_time_s": 0.05}))
+    ned = chuteviz.simulate(load_case("pitch-10", {"solver.max_time_s": 0.05,
+                                                   "initial.velocity_frame": "ned"}))
+    assert body.total_angle_of_attack_rad[0] == pytest.approx(0.0, abs=1e-12)
+    assert np.degrees(ned.total_angle_of_attack_rad[0]) == pytest.approx(10.0, abs=1e-9)
+    assert ned.velocity_up_m_s[0] == pytest.approx(-100.0, abs=1e-9)
+    assert ned.airspeed_m_s[0] == pytest.approx(100.0, rel=1e-12)
+
+
+def test_angle_of_attack_at_the_cg_drops_the_rotation_term():
+    """With a pitch rate Q and no wind the canopy CP moves at (U - Q L_c, V, W) in body
+    axes, the CG at (U, V, W): alpha_tot = atan2(|U - Q L_c|, W) or atan2(|U|, W)."""
+    from chuteviz.simulation import pack
+
+    for reference in ("canopy", "cg"):
+        packed = pack(load_case("baseline", {"canopy.aoa_reference": reference}))
+        y = packed.initial_state()
+        y[3], y[5], y[7] = 2.0, 50.0, 0.05     # U, W [m/s], Q [rad/s]
+        _, aux = packed.evaluate(0.0, y)
+        from chuteviz.physics import dynamics as dyn
+
+        l_c = aux[dyn.A_LC]
+        lateral = abs(2.0 - 0.05 * l_c) if reference == "canopy" else 2.0
+        assert aux[dyn.A_ALPHA] == pytest.approx(math.atan2(lateral, 50.0), rel=1e-12)

@@ -67,6 +67,7 @@ class KernelParams(NamedTuple):
     ivb_canopy_inertia_kg_m2: float          # IV.B eq. 3
     c_t0: float                              # the canopy table's C_T(0)
     wind_rows: float                         # rows of ``wind`` that are the altitude table
+    aoa_at_cg: float                         # 1: alpha and q from the CG's velocity
 
 
 _slot = KernelParams._fields.index
@@ -87,6 +88,7 @@ P_APP_HS = _slot("ivb_apparent_mass_per_density_m3")
 P_CD_IVB, P_IC_IVB = _slot("ivb_canopy_drag_coefficient"), _slot("ivb_canopy_inertia_kg_m2")
 P_CT0 = _slot("c_t0")
 P_WIND_ROWS = _slot("wind_rows")
+P_AOA_AT_CG = _slot("aoa_at_cg")
 NP = len(KernelParams._fields)
 
 # derived quantities written by the right-hand side (outputs.AUX_NAMES order) -------------
@@ -298,6 +300,9 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux):
     wbz = r02 * wn + r12 * we - r22 * wu
     vcx = u - qq * l_c - wbx
     vcy = v + pp * l_c - wby
+    if p[P_AOA_AT_CG] != 0.0:  # the CG's air-relative velocity instead (no omega x r_c)
+        vcx = u - wbx
+        vcy = v - wby
     vcz = ww - wbz
     lat = np.sqrt(vcx * vcx + vcy * vcy)
     vc = np.sqrt(lat * lat + vcz * vcz)

@@ -175,10 +175,15 @@ class PackedCase:
         ])
         y = np.zeros(dyn.NY)
         y[2] = -ini.altitude_m
-        y[3:6] = ini.velocity_m_s
+        q = q / np.linalg.norm(q)
+        if ini.velocity_frame == "ned":  # body = R^T ned, R the body -> NED rotation of q
+            r = np.array(dyn._rotation(*q)).reshape(3, 3)
+            y[3:6] = r.T @ np.asarray(ini.velocity_m_s, dtype=float)
+        else:
+            y[3:6] = ini.velocity_m_s
         y[6] = math.radians(ini.yaw_rate_deg_s)
         y[7] = math.radians(ini.pitch_rate_deg_s)
-        y[8:12] = q / np.linalg.norm(q)
+        y[8:12] = q
         y[12] = 0.0  # shedding phase
         return y
 
@@ -324,7 +329,8 @@ def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float
         ivb_apparent_mass_per_density_m3=ivb.apparent_mass_per_density_m3,
         ivb_canopy_drag_coefficient=r.canopy_drag_coefficient or table.c_t0,
         ivb_canopy_inertia_kg_m2=ivb.canopy_inertia_kg_m2,
-        c_t0=table.c_t0, wind_rows=float(wind_rows))
+        c_t0=table.c_t0, wind_rows=float(wind_rows),
+        aoa_at_cg=1.0 if c.aoa_reference == "cg" else 0.0)
 
 
 def pack(case: Case) -> PackedCase:
