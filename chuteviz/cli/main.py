@@ -89,6 +89,11 @@ def cmd_resonance(args) -> int:
     from chuteviz.reports.resonance import write_outputs
     from chuteviz.simulation import simulate
 
+    if args.strouhal is not None and not args.strouhal > 0:
+        raise ChutevizError(f"--strouhal: must be > 0 (got {args.strouhal:g})")
+    if args.band and any(not b > 0 for b in args.band):
+        raise ChutevizError(f"--band: thresholds must be > 0 % (got "
+                            f"{', '.join(f'{b:g}' for b in args.band)})")
     if Path(args.source).suffix.lower() == ".mcap":
         from chuteviz.telemetry import read_mcap
 
@@ -97,11 +102,6 @@ def cmd_resonance(args) -> int:
             raise ChutevizError("--set and --equations apply to cases, not to a recorded log")
     else:
         traj = simulate(load_case(args.source, overrides=args.set, equations=args.equations))
-    if args.strouhal is not None and not args.strouhal > 0:
-        raise ChutevizError(f"--strouhal: must be > 0 (got {args.strouhal:g})")
-    if args.band and any(not b > 0 for b in args.band):
-        raise ChutevizError(f"--band: thresholds must be > 0 % (got "
-                            f"{', '.join(f'{b:g}' for b in args.band)})")
     report = ra.analyse(traj, strouhal=args.strouhal,
                         thresholds_pct=args.band or None, source=args.source)
     print(f"{traj.case.name}: vortex-shedding resonance, St = {report.inputs.strouhal:g}, "
