@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import Any
 
 from chuteviz.errors import CaseError
-from chuteviz.physics.shedding import MARGIN_BANDS_PCT
 
 EQUATION_FORMS = ("consistent", "as-published")
 PLANETS = ("earth", "mars")
@@ -171,6 +170,11 @@ class GustSpec:
                               "length of the gust [s]; a step may be inf (persists)",
                               finite=False)
 
+
+#: |f_PVS - f_n| / f_n thresholds [%] of the seed: 20 % bounds the altitudes where the drop
+#: test's swing grew (IV.D, Fig. 27); 30 % is the design-space margin (IV.E, Figs. 28-31).
+#: The default of resonance.bands_pct, and the bands the viewer and the sweep metrics mark.
+MARGIN_BANDS_PCT = (20.0, 30.0)
 
 #: Highest output rate [Hz]: 1 kHz is 50x the default and 1.2 GB for a 40-minute descent
 #: (61 float64 columns); one integrator step may hold up to max_step_s x rate samples.

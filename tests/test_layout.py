@@ -12,7 +12,7 @@ PKG = REPO / "chuteviz"
 #: stage -> the stages it may import (besides itself and the shared base modules)
 ALLOWED = {
     "physics": set(),
-    "case": {"physics"},
+    "case": set(),
     "simulation": {"physics", "case", "analysis.metrics"},
     "telemetry": {"physics", "case", "simulation"},
     "analysis": {"physics", "case", "simulation"},

@@ -5,9 +5,11 @@ from __future__ import annotations
 import math
 import sys
 import time
+from typing import TYPE_CHECKING
 
-from chuteviz.simulation.trajectory import Trajectory
-from chuteviz.studies.run import SweepProgress
+if TYPE_CHECKING:  # annotations only: importing them would load the kernel at start-up
+    from chuteviz.simulation.trajectory import Trajectory
+    from chuteviz.studies.run import SweepProgress
 
 
 def _fmt_angle(v: float) -> str:

@@ -30,10 +30,6 @@ import numpy as np
 
 from chuteviz.physics.mass import cg_split, total_inertia
 
-#: |f_PVS - f_n| / f_n thresholds [%] of the seed: 20 % bounds the altitudes where the drop
-#: test's swing grew (IV.D, Fig. 27); 30 % is the design-space margin (IV.E, Figs. 28-31).
-MARGIN_BANDS_PCT = (20.0, 30.0)
-
 
 class PendulumParameters(NamedTuple):
     """The :func:`pendulum_ratio` arguments after density and speed, by name (a tuple, so

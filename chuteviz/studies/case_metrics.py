@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from chuteviz.analysis import metrics as m
-from chuteviz.physics.shedding import MARGIN_BANDS_PCT
+from chuteviz.case import MARGIN_BANDS_PCT
 from chuteviz.simulation.packing import steady_descent_q_pa
 from chuteviz.simulation.trajectory import Trajectory
 

@@ -30,7 +30,7 @@ import numpy as np
 import rerun as rr
 
 from chuteviz.analysis import metrics
-from chuteviz.physics.shedding import MARGIN_BANDS_PCT
+from chuteviz.case import MARGIN_BANDS_PCT
 from chuteviz.simulation.trajectory import Trajectory
 from chuteviz.viewer import geometry
 from chuteviz.viewer.overlay import Reconstruction
