@@ -307,7 +307,7 @@ def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float
                   table: aero.CanopyAero, wind_rows: int = 0) -> dyn.KernelParams:
     """The kernel's parameter record of a case, for its sampled atmosphere and aero table."""
     c, pl, r = case.canopy, case.payload, case.resonance
-    ivb = resonance_inputs(case).ivb
+    ins = resonance_inputs(case)
     az0, rate = shedding_direction(case)
     return dyn.KernelParams(
         payload_mass_kg=pl.mass_kg, canopy_mass_kg=c.structural_mass_kg,
@@ -315,20 +315,20 @@ def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float
         trailing_distance_m=c.trailing_distance_m,
         reference_area_m2=float(aero.reference_area_m2(c.diameter_m)),
         nominal_diameter_m=c.diameter_m,
-        apparent_mass_per_density_m3=apparent_mass_per_density(case),
-        gravity_m_s2=gravity_for(case), payload_drag_area_m2=pl.drag_area_m2,
+        apparent_mass_per_density_m3=ins.five_dof.apparent_mass_per_density_m3,
+        gravity_m_s2=ins.gravity_m_s2, payload_drag_area_m2=pl.drag_area_m2,
         as_published=1.0 if case.equations == "as-published" else 0.0,
         ground_elevation_m=case.ground_elevation_m,
         atmosphere_base_m=atmosphere_base_m, atmosphere_step_m=atmosphere_step_m,
         aero_step_rad=table.grid_step_rad,
         gust_fluid_acceleration=1.0 if case.wind.gust_fluid_acceleration else 0.0,
-        strouhal=r.strouhal, projected_diameter_m=c.projected_diameter_ratio * c.diameter_m,
+        strouhal=ins.strouhal, projected_diameter_m=ins.projected_diameter_m,
         shedding_force_coefficient=r.shedding_force_coefficient,
         shedding_azimuth_rad=az0, shedding_rate_rad_s=rate,
         natural_frequency_5dof=1.0 if r.natural_frequency == "5dof" else 0.0,
-        ivb_apparent_mass_per_density_m3=ivb.apparent_mass_per_density_m3,
-        ivb_canopy_drag_coefficient=r.canopy_drag_coefficient or table.c_t0,
-        ivb_canopy_inertia_kg_m2=ivb.canopy_inertia_kg_m2,
+        ivb_apparent_mass_per_density_m3=ins.ivb.apparent_mass_per_density_m3,
+        ivb_canopy_drag_coefficient=ins.canopy_drag_coefficient,
+        ivb_canopy_inertia_kg_m2=ins.ivb.canopy_inertia_kg_m2,
         c_t0=table.c_t0, wind_rows=float(wind_rows),
         aoa_at_cg=1.0 if c.aoa_reference == "cg" else 0.0)
 
