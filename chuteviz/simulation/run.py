@@ -19,7 +19,7 @@ from chuteviz.case import Case
 from chuteviz.errors import AtmosphereRangeError, IntegrationError
 from chuteviz.physics import dynamics as dyn
 from chuteviz.physics.outputs import OUTPUT_NAMES
-from chuteviz.simulation.packing import PackedCase, pack
+from chuteviz.simulation.packing import TURBULENCE_PATH_FACTOR, PackedCase, pack
 from chuteviz.simulation.trajectory import OwnedColumns, SampleBlock, SolverStats, Trajectory
 
 #: Initial output capacity [samples]; doubled when full (65536 = 55 min at 20 Hz).
@@ -129,20 +129,19 @@ class _Integration:
 
 
 def _termination(run: _Integration, status: int) -> str | None:
-    """'impact' or 'max_time' when the run has ended, None while it goes on; raises on a
-    state outside the models or a failed step."""
+    """'impact' or 'max_time' when the run has ended, None while it goes on (a full output
+    array included); raises on a state outside the models or a failed step."""
     if status == dyn.S_IMPACT:
         return "impact"
     if status == dyn.S_SEGMENT_DONE:
         return "max_time" if run.t >= run.packed.case.solver.max_time_s else None
-    if status == dyn.S_BUFFER_FULL:
-        run.grow()
+    if status == dyn.S_BUFFER_FULL:  # simulate() grows the output array and goes on
         return None
     if status == dyn.S_TURBULENCE:
         raise IntegrationError(
             f"at t = {run.t:.2f} s the canopy has flown {run.diag[1]:.6g} m through the air, "
-            "past the end of its turbulence field (three times the release altitude); the "
-            "descent is held up far longer than a descent should be")
+            f"past the end of its turbulence field ({TURBULENCE_PATH_FACTOR:g} times the "
+            "release altitude); the descent is held up far longer than a descent should be")
     if status in (dyn.S_ATMOSPHERE, dyn.S_WIND):
         where = (f"'{run.packed.atmosphere_name}' atmosphere" if status == dyn.S_ATMOSPHERE
                  else "wind profile")
@@ -207,6 +206,8 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
                     progress(float(run.out[0, run.n_out - 1]),
                              float(run.out[_ALTITUDE, run.n_out - 1]))
             termination = _termination(run, status)
+            if status == dyn.S_BUFFER_FULL:
+                run.grow()
     except BaseException as e:
         error = str(e) or type(e).__name__
         partial = run.trajectory("error", None, info) if run.n_out else None
