@@ -127,10 +127,13 @@ def test_linear_growth_predicts_the_simulated_onset_of_the_printed_form():
     cross = prof.crossing_altitude_m()
     assert 10000.0 < cross < 12000.0  # "divergence below 10 km" starts at 11.4 km
     traj = simulate(case)
-    onset = case_metrics(traj)["onset_altitude_m"]
-    assert onset < cross
+    # undisturbed, the mode regrows from a ~1e-54 deg residual: the metric refuses to call
+    # that an onset altitude, so take alpha_tot's own passage through 1 deg here
+    assert case_metrics(traj)["onset_status"] == "undisturbed"
     h, t = traj.altitude_m, traj.time_s
     alpha = traj.total_angle_of_attack_rad
+    onset = h[np.flatnonzero((h < cross) & (alpha >= math.radians(1.0)))[0]]
+    assert onset < cross
     i0, i1 = int(np.argmin(np.abs(h - cross))), int(np.argmin(np.abs(h - onset)))
     order = np.argsort(prof.altitude_m)
     sigma = np.interp(h[i0:i1 + 1], prof.altitude_m[order], prof.max_growth_rate_1_s[order])
@@ -140,7 +143,8 @@ def test_linear_growth_predicts_the_simulated_onset_of_the_printed_form():
     # and the consistent form: no crossing, no onset
     cons = load_case("pitch-10")
     assert math.isnan(st.modes(cons).crossing_altitude_m())
-    assert math.isnan(case_metrics(simulate(cons))["onset_altitude_m"])
+    got = case_metrics(simulate(cons))
+    assert math.isnan(got["onset_altitude_m"]) and got["onset_status"] == "stable"
 
 
 def test_glide_trim_of_a_canopy_with_a_non_zero_trim_angle():

@@ -17,6 +17,7 @@ import chuteviz
 from chuteviz.analysis import metrics as m
 from chuteviz.case import load_case
 from chuteviz.simulation import steady_descent_q_pa
+from chuteviz.analysis.stability import modes
 from chuteviz.simulation.trajectory import Trajectory
 from chuteviz.studies import case_metrics, load_sweep, run_sweep
 from chuteviz.studies.spec import SweepError
@@ -27,10 +28,17 @@ from chuteviz.studies.spec import SweepError
 
 def test_settle_altitude_of_an_exponential_decay():
     # rate = 10 exp(-(80 km - h)/5 km) deg/s falls through 0.1 deg/s at 80 km - 5 km ln 100
-    h = np.linspace(80000.0, 0.0, 80001)  # 1 m spacing
+    t, h = _descent(2000.0, 0.025)  # 1 m spacing
     rate = 10.0 * np.exp(-(80000.0 - h) / 5000.0)
-    assert abs(m.settle_altitude(h, rate, 0.1) - (80000.0 - 5000.0 * math.log(100))) <= 1.0
-    assert math.isnan(m.settle_altitude(h, rate[::-1], 0.1))  # still above at the ground
+    assert abs(m.settle_altitude(h, t, rate, 0.1) - (80000.0 - 5000.0 * math.log(100))) <= 1.0
+    assert math.isnan(m.settle_altitude(h, t, np.full_like(t, 0.2), 0.1))  # never under it
+    # a later burst (turbulence, a low-altitude instability) does not move it
+    burst = np.where(h < 10000.0, 5.0, rate)
+    assert m.settle_altitude(h, t, burst, 0.1) == m.settle_altitude(h, t, rate, 0.1)
+    # the zero crossings of a planar swing are not settling: rates under the threshold for
+    # less than the hold
+    swing = np.abs(np.sin(2 * np.pi * t / 20.0))   # under 0.1 deg/s for 0.6 s per half swing
+    assert math.isnan(m.settle_altitude(h, t, swing, 0.1, 60.0))
 
 
 def _descent(duration_s=2000.0, dt=0.01):
@@ -38,41 +46,80 @@ def _descent(duration_s=2000.0, dt=0.01):
     return t, 80000.0 - 40.0 * t  # 40 m/s descent
 
 
-def test_onset_altitude_of_a_divergence_after_settling():
-    t, h = _descent()
-    # planar oscillation (period 10 s) that decays, then an envelope growing from 1e-3 deg
-    # at t = 1200 s with a 20 s time constant: it passes 1 deg at 1200 + 20 ln 1000 s, and
-    # alpha_tot = |A sin| first reaches 1 deg within the half period that follows
-    env = np.where(t < 1200.0, 5.0 * np.exp(-t / 100.0), 1e-3 * np.exp((t - 1200.0) / 20.0))
-    alpha = np.abs(env * np.sin(2 * np.pi * t / 10.0))
-    onset, i = m.onset_altitude(h, alpha, t, 1.0, 30.0)
-    t_env = 1200.0 + 20.0 * math.log(1000.0)
-    assert 80000.0 - 40.0 * (t_env + 5.0) <= onset <= 80000.0 - 40.0 * t_env  # 200 m window
-    assert alpha[i] >= 1.0 and h[i] == onset
+def test_envelope_is_the_trailing_maximum():
+    rng = np.random.default_rng(5)
+    t = np.cumsum(rng.uniform(0.01, 0.1, 3000))
+    v = rng.normal(size=t.size)
+    got = m.envelope(t, v, 2.0)
+    brute = np.array([v[(t >= ti - 2.0) & (t <= ti)].max() for ti in t])  # independent
+    np.testing.assert_array_equal(got, brute)
 
 
-def test_a_gust_response_that_resettles_is_not_an_onset():
+def _growing(t, h, crossing_m, floor_deg, rate_1_s=1 / 20.0):
+    """A 10 s swing whose envelope decays (100 s time constant) to ``floor_deg`` at the
+    crossing, then grows at ``rate_1_s``."""
+    tc = (80000.0 - crossing_m) / 40.0
+    env = np.where(t < tc, np.maximum(5.0 * np.exp(-t / 100.0), floor_deg),
+                   floor_deg * np.exp((t - tc) * rate_1_s))
+    return np.abs(env * np.sin(2 * np.pi * t / 10.0)), tc
+
+
+def test_onset_of_a_mode_growing_below_the_crossing():
     t, h = _descent()
-    gust = np.where(t > 500.0, 5.0 * np.exp(-(t - 500.0) / 20.0), 0.0)  # decays by ~530 s
-    alpha = np.abs(gust * np.sin(2 * np.pi * t / 10.0))
-    assert math.isnan(m.onset_altitude(h, alpha, t, 1.0, 30.0)[0])
-    # the same response just before the ground, still above 1 deg at impact, is one
-    late = np.where(t > 1990.0, 5.0, 0.0)
-    onset, _ = m.onset_altitude(h, late, t, 1.0, 30.0)
-    assert abs(onset - (80000.0 - 40.0 * 1990.0)) <= 0.5
-    # never settled: no onset
-    assert math.isnan(m.onset_altitude(h, np.full_like(t, 3.0), t, 1.0, 30.0)[0])
+    tilt, tc = _growing(t, h, 20000.0, 1e-2)
+    on = m.instability_onset(t, h, tilt, 20000.0, np.full_like(t, 1.0), threshold_deg=1.0)
+    # the envelope passes 1 deg at tc + 20 ln 100 s; |A sin| reaches it within a half period
+    t_env = tc + 20.0 * math.log(100.0)
+    assert on.status == "growing"
+    assert 80000.0 - 40.0 * (t_env + 5.0) <= on.altitude_m <= 80000.0 - 40.0 * t_env
+    assert abs(on.floor_deg - 1e-2) <= 1e-3
+    # no crossing: the linearised descent is stable, and the same motion is a forced response
+    assert m.instability_onset(t, h, tilt, math.nan, np.ones_like(t)).status == "stable"
+
+
+def test_an_undisturbed_regrowth_is_flagged_not_measured():
+    t, h = _descent()
+    tilt, _ = _growing(t, h, 20000.0, 1e-40, rate_1_s=1 / 5.0)
+    calm = np.zeros_like(t)
+    on = m.instability_onset(t, h, tilt, 20000.0, calm)
+    assert on.status == "undisturbed" and math.isnan(on.altitude_m)
+    # the same regrowth with a disturbance acting while it grows is measured
+    windy = np.where(h < 20000.0, 0.5, 0.0)
+    assert m.instability_onset(t, h, tilt, 20000.0, windy).status == "growing"
+    # motion that persists above the threshold without growing is not an onset
+    steady = np.full_like(t, 3.0)
+    assert m.instability_onset(t, h, steady, 20000.0, windy).status == "below-threshold"
+
+
+def _coning_reference(a, b, n=200001):
+    """|<x y' - y x'>| / <|r| |r'|> of the ellipse (a cos p, b sin p), by quadrature."""
+    p = np.linspace(0.0, 2 * np.pi, n)
+    r = np.hypot(a * np.cos(p), b * np.sin(p))
+    dr = np.hypot(a * np.sin(p), b * np.cos(p))
+    return a * b / np.trapezoid(r * dr, p) * 2 * np.pi
 
 
 @pytest.mark.parametrize("ex,ey,expected", [
     (lambda p: np.cos(p), lambda p: np.sin(p), 1.0),                  # circular coning
     (lambda p: np.cos(p), lambda p: 0.5 * np.cos(p), 0.0),            # planar, tilted plane
-    (lambda p: 2.0 * np.cos(p), lambda p: np.sin(p), 0.5),            # ellipse, axes 2:1
+    (lambda p: 2.0 * np.cos(p), lambda p: np.sin(p), _coning_reference(2.0, 1.0)),  # ellipse
+    # a planar swing whose plane turns slowly (one turn in 20 swings): the turn rate's share,
+    # <r^2> psi' / <|r||r'|> = (1/2)(1/20) / (1/pi) = pi/40, barely coning
+    (lambda p: np.cos(p) * np.cos(p / 20), lambda p: np.cos(p) * np.sin(p / 20), math.pi / 40),
 ])
 def test_coning_index_of_known_traces(ex, ey, expected):
     phase = np.linspace(0.0, 40 * np.pi, 20001)  # 20 whole cycles
     a = np.radians(3.0)
-    assert abs(m.coning_index(a * ex(phase), a * ey(phase)) - expected) <= 1e-3
+    tol = 2e-3  # the precessing swing's own terms of order 1/20^2
+    assert abs(m.coning_index(a * ex(phase), a * ey(phase)) - expected) <= tol
+
+
+def test_coning_index_of_random_motion_is_near_zero():
+    # isotropic random tilt (what turbulence forces): turns either way cancel
+    rng = np.random.default_rng(2)
+    x = np.convolve(rng.normal(size=40000), np.ones(50) / 50, "same") * 0.05
+    y = np.convolve(rng.normal(size=40000), np.ones(50) / 50, "same") * 0.05
+    assert m.coning_index(x, y) <= 0.1
 
 
 def test_coning_index_is_nan_without_motion():
@@ -88,8 +135,9 @@ def test_steady_altitude_of_a_relaxation():
 
 def _synthetic_trajectory():
     """A trajectory whose every metric is known: planar pitching above 40 km, circular coning
-    at 0.5 deg from 40 to 10 km, then an alpha_tot doubling every 1000 m below 8 km."""
-    case = load_case("baseline")
+    at 0.5 deg from 40 to 10 km, then a tilt doubling every 1000 m below 8 km (the printed
+    form's linear crossing is at 11.25 km)."""
+    case = load_case("baseline", {"equations": "as-published"})
     t, h = _descent(2000.0, 0.05)
     w = 2 * np.pi / 10.0
     amp = np.where(h > 40000.0, np.radians(3.0) * np.exp(-t / 200.0), np.radians(0.5))
@@ -106,6 +154,7 @@ def _synthetic_trajectory():
         "canopy_to_cg_m": np.full_like(t, 15.0), "payload_east_m": np.zeros_like(t),
         "payload_north_m": np.zeros_like(t), "canopy_east_m": 60.0 * te,
         "canopy_north_m": 60.0 * tn, "payload_speed_m_s": np.full_like(t, 7.0),
+        "pitch_rad": te, "yaw_rad": tn,
         "frequency_margin_pct": (h - 20000.0) / 200.0,  # |margin| <= 20 % from 24 to 16 km
     }
     return Trajectory(cols, case, "consistent", "impact")
@@ -119,6 +168,7 @@ def test_case_metrics_of_a_synthetic_trajectory():
     assert abs(got["settle_altitude_m"] - (80000.0 - 5000.0 * math.log(5.0))) <= spacing
     assert abs(got["steady_q_altitude_m"] - (80000.0 - 4000.0 * math.log(20.0))) <= spacing
     assert abs(got["onset_altitude_m"] - 7000.0) <= spacing      # 0.5 deg * 2 = 1 deg
+    assert got["onset_status"] == "growing" and abs(got["onset_floor_deg"] - 0.5) <= 1e-3
     assert abs(got["cg_fraction_at_onset"] - 7000.0 / 80000.0) <= spacing / 80000.0
     assert got["coning_index_80_40km"] <= 1e-9
     assert abs(got["coning_index_40_10km"] - 1.0) <= 1e-3
@@ -372,22 +422,39 @@ def test_payload_mass_example_through_the_cli(tmp_path):
            "-o", str(tmp_path / "pm"), "--workers", "2"]
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
     assert r.returncode == 0, r.stderr
-    assert "14 cases (14 run now" in r.stdout and "0 failed" in r.stdout
+    assert "42 cases (42 run now" in r.stdout and "0 failed" in r.stdout
     rows = list(csv.DictReader(open(tmp_path / "pm" / "results.csv")))
     pub = [r for r in rows if r["equations"] == "as-published"]
     con = [r for r in rows if r["equations"] == "consistent"]
-    # consistent form: no low-altitude instability at any payload mass
-    assert all(r["onset_altitude_m"] == "nan" for r in con)
-    # printed form, Fig. 20: a lighter payload goes unstable higher up
-    unstable = [r for r in pub if r["onset_altitude_m"] != "nan"]
-    onset = [float(r["onset_altitude_m"]) for r in unstable]
-    assert len(unstable) >= 5 and all(a > b for a, b in zip(onset, onset[1:]))
-    # Fig. 21: at the baseline mass the CG is 25-30 % of L from the canopy at onset
-    base = next(r for r in pub if float(r["payload.mass_kg"]) == 1300.0)
-    assert 0.25 <= float(base["cg_fraction_at_onset"]) <= 0.30
+    # consistent form in light turbulence: a forced response, never an onset
+    assert all(r["onset_status"] == "stable" and r["onset_altitude_m"] == "nan" for r in con)
+    # printed form: every case has a growing mode, found below its linear crossing; the
+    # turbulence seeds spread it by well under 1.5 km (measured 0.1-0.5 km)
+    assert all(r["onset_status"] == "growing" for r in pub)
+    by_mass = {}
+    for r in pub:
+        onset, cross = float(r["onset_altitude_m"]), float(r["linear_crossing_m"])
+        assert cross - 3500.0 <= onset <= cross
+        by_mass.setdefault(float(r["payload.mass_kg"]), []).append(r)
+    spread = [np.ptp([float(r["onset_altitude_m"]) for r in g]) for g in by_mass.values()]
+    assert max(spread) <= 1500.0
+    # Fig. 20: a lighter payload goes unstable higher up
+    medians = [np.median([float(r["onset_altitude_m"]) for r in by_mass[k]])
+               for k in sorted(by_mass)]
+    assert all(a > b for a, b in zip(medians, medians[1:]))
+    # Fig. 21: the CG fraction at onset is the one the linearisation gives at the crossing
+    # (an independent computation), not the seed's 25-30 % except for the lightest payload
+    for mass, group in by_mass.items():
+        prof = modes(load_case("pitch-10", {"equations": "as-published", "payload.mass_kg": mass}))
+        order = np.argsort(prof.altitude_m)
+        for r in group:
+            expect = np.interp(float(r["onset_altitude_m"]), prof.altitude_m[order],
+                               prof.cg_fraction[order])
+            assert abs(float(r["cg_fraction_at_onset"]) - expect) <= 0.01
     assert (tmp_path / "pm" / "sweep-payload-mass_kg.png").stat().st_size > 10000
+    assert "Spread over turbulence seeds" in (tmp_path / "pm" / "summary.md").read_text()
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
-    assert r.returncode == 0 and "14 from an earlier run" in r.stdout
+    assert r.returncode == 0 and "42 from an earlier run" in r.stdout
 
 
 def test_each_case_meets_its_own_turbulence(tmp_path):

@@ -48,22 +48,22 @@ def runs(mask) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
 
 
-def settle_altitude(altitude_m, rss_rate, threshold) -> float:
-    """Highest altitude below which ``rss_rate`` stays under ``threshold`` to the end.
+def settle_altitude(altitude_m, time_s, rss_rate, threshold, hold_s=60.0) -> float:
+    """Altitude where the release transient has died out: the first sample from which
+    ``rss_rate`` stays under ``threshold`` for at least ``hold_s`` (seed Figs. 2, 5, 18-19:
+    "settle near zero at ~45 km").
 
-    Returns the altitude of the first sample after the last one at or above the threshold;
-    the initial altitude if the rate never reaches it; NaN if it is still above the threshold
-    at the last sample (the motion never settles).
+    The hold is longer than a swing period, so the instants where a planar oscillation's rate
+    passes through zero do not count. Motion that comes later (turbulence, a gust, a low-
+    altitude instability) does not move it: that is what the onset metric is for. NaN if the
+    rate never stays under the threshold that long.
     """
     h = np.asarray(altitude_m, dtype=float)
-    r = np.asarray(rss_rate, dtype=float)
-    above = np.flatnonzero(r >= threshold)
-    if above.size == 0:
-        return float(h[0])
-    last = above[-1]
-    if last == len(h) - 1:
-        return float("nan")
-    return float(h[last + 1])
+    t = np.asarray(time_s, dtype=float)
+    for s0, s1 in zip(*runs(np.asarray(rss_rate, dtype=float) < threshold)):
+        if t[s1 - 1] - t[s0] >= hold_s:
+            return float(h[s0])
+    return float("nan")
 
 
 def band_maximum(altitude_m, values, top_m, bottom_m) -> float:
@@ -84,46 +84,148 @@ def resonance_bands(altitude_m, margin_pct, threshold_pct) -> list[tuple[float, 
     return [(float(np.max(h[a:b])), float(np.min(h[a:b]))) for a, b in zip(*runs(inside))]
 
 
-def onset_altitude(altitude_m, alpha_deg, time_s, threshold_deg, settle_window_s=30.0):
-    """Instability onset: the altitude where alpha_tot grows past ``threshold_deg`` after
-    having settled, and does not settle again.
+def tilt_deg(pitch_rad, yaw_rad):
+    """Angle between the symmetry axis and the vertical [deg], from the seed's Euler angles.
 
-    "Settled" is a run of samples with alpha_tot below the threshold lasting at least
-    ``settle_window_s`` (longer than a swing period, so the zero crossings of a planar
-    oscillation do not count). The onset is the first exceedance after the *last* settled
-    run, so a gust response that decays and re-settles is not an instability; one that is
-    still above the threshold at impact is.
-
-    Returns ``(altitude_m, index)``; ``(nan, -1)`` if the motion never settles or never
-    grows again (no instability).
+    cos(tilt) = cos(theta) cos(phi) (the body z axis's vertical component); written with atan2
+    so that it keeps full relative precision down to the smallest angles (an arccos would
+    round everything below ~1e-8 rad to 0).
     """
-    h = np.asarray(altitude_m, dtype=float)
-    a = np.asarray(alpha_deg, dtype=float)
+    th = np.asarray(pitch_rad, dtype=float)
+    ph = np.asarray(yaw_rad, dtype=float)
+    horizontal = np.hypot(np.sin(th), np.cos(th) * np.sin(ph))
+    return np.degrees(np.arctan2(horizontal, np.cos(th) * np.cos(ph)))
+
+
+def envelope(time_s, values, window_s):
+    """Trailing running maximum of ``values`` over ``window_s`` [s]: the amplitude of an
+    oscillation, once the window is longer than its half period."""
     t = np.asarray(time_s, dtype=float)
-    starts, stops = runs(a < threshold_deg)
-    settled = [s1 for s0, s1 in zip(starts, stops) if t[s1 - 1] - t[s0] >= settle_window_s]
-    if not settled or settled[-1] >= len(a):
-        return float("nan"), -1
-    i = int(settled[-1])  # first sample at or above the threshold after the last settled run
-    return float(h[i]), i
+    v = np.asarray(values, dtype=float)
+    first = np.searchsorted(t, t - window_s, side="left")
+    # a sparse table of maxima over power-of-two spans answers every window in O(n log n)
+    table = [v]
+    span = 1
+    while 2 * span <= len(v):
+        prev = table[-1]
+        table.append(np.maximum(prev[:-span], prev[span:]))
+        span *= 2
+    idx = np.arange(len(v))
+    length = idx - first + 1
+    level = np.floor(np.log2(length)).astype(int)
+    out = np.empty_like(v)
+    for k in np.unique(level):
+        sel = level == k
+        row = table[k]
+        out[sel] = np.maximum(row[first[sel]], row[idx[sel] - (1 << k) + 1])
+    return out
+
+
+#: The states of an instability onset (docs/sweeps.md).
+ONSET_STATUSES = {
+    "growing": "a mode the linearised descent finds unstable grew past the threshold",
+    "undisturbed": "it grew from a residual below the floor, with no disturbance acting: the "
+                   "altitude would only measure how deep the numerical decay went",
+    "below-threshold": "the linearised descent is unstable below the crossing, but the motion "
+                       "stayed under the threshold down to the ground",
+    "stable": "the linearised descent is stable at every altitude: any motion is a forced "
+              "response, not an instability",
+    "no-trim": "no steady-descent trim to linearise about (e.g. a glide-trim canopy)",
+}
+
+
+@dataclass(frozen=True)
+class Onset:
+    """Where a growing mode's amplitude passes the threshold (see :func:`instability_onset`)."""
+
+    altitude_m: float
+    index: int
+    status: str
+    floor_deg: float     # smallest envelope between the linear crossing and the onset
+
+
+def instability_onset(time_s, altitude_m, tilt, crossing_m, disturbance_m_s, *,
+                      threshold_deg=1.0, window_s=30.0, growth_factor=2.0, floor_deg=1e-3,
+                      floor_wind_m_s=1e-3) -> Onset:
+    """Instability onset of a trajectory: a growing mode, told apart from a forced response
+    and from the regrowth of a numerically decayed residual.
+
+    Parameters
+    ----------
+    time_s, altitude_m : array_like
+        The samples, in flight order.
+    tilt : array_like
+        Amplitude of the motion [deg] (the symmetry axis's tilt from the vertical).
+    crossing_m : float
+        Altitude where the linearised descent first turns unstable (an eigenvalue enters the
+        right half plane; :meth:`chuteviz.analysis.stability.ModeProfile.crossing_altitude_m`),
+        NaN if it never does.
+    disturbance_m_s : array_like
+        Size of the wind disturbance acting at each sample [m/s] (turbulence RMS plus active
+        gusts).
+    threshold_deg, window_s, growth_factor : float
+        The onset is the first sample below the crossing where the envelope (trailing maximum
+        over ``window_s``) reaches both ``threshold_deg`` and ``growth_factor`` times its
+        smallest value since the crossing: the motion has grown, not merely persisted.
+    floor_deg, floor_wind_m_s : float
+        If the envelope fell below ``floor_deg`` after the crossing and no disturbance of at
+        least ``floor_wind_m_s`` acted from then to the onset, the growth started from a
+        residual smaller than anything real air leaves (representative values: light Dryden
+        turbulence alone holds the tilt near 0.1-1 deg), and the status is "undisturbed".
+
+    Returns
+    -------
+    Onset
+        The altitude is NaN unless the status is "growing".
+    """
+    t = np.asarray(time_s, dtype=float)
+    h = np.asarray(altitude_m, dtype=float)
+    a = np.asarray(tilt, dtype=float)
+    d = np.asarray(disturbance_m_s, dtype=float)
+    nan = float("nan")
+    if not np.isfinite(crossing_m):
+        return Onset(nan, -1, "stable", nan)
+    below = np.flatnonzero(h <= crossing_m)
+    if below.size == 0:
+        return Onset(nan, -1, "below-threshold", nan)
+    i0 = int(below[0])
+    env = envelope(t, a, window_s)[i0:]
+    floor = np.minimum.accumulate(env)
+    hit = np.flatnonzero((env >= threshold_deg) & (env >= growth_factor * floor))
+    k = int(hit[0]) if hit.size else len(env) - 1
+    i, low = i0 + k, float(floor[k])
+    if low < floor_deg:
+        j = i0 + int(np.argmax(env <= low))   # where the envelope was lowest
+        if not np.any(d[j:i + 1] >= floor_wind_m_s):
+            return Onset(nan, i if hit.size else -1, "undisturbed", low)
+    if not hit.size:
+        return Onset(nan, -1, "below-threshold", low)
+    return Onset(float(h[i]), i, "growing", low)
 
 
 def coning_index(tilt_east, tilt_north, min_amplitude=1e-4) -> float:
-    """How circular the symmetry axis's motion is: sqrt(lambda_min / lambda_max) of the
-    covariance of the horizontal tilt-vector trace (the axis's east and north components).
+    """How much the symmetry axis turns steadily one way round the vertical: the normalised
+    mean angular momentum of its horizontal tilt trace (x, y),
 
-    0 for planar pitching (a line), 1 for circular coning; NaN if the RMS motion is below
-    ``min_amplitude`` (radians of tilt: about 0.006 deg), where the ratio means nothing.
+        |sum(x dy - y dx)| / sum(|r| |dr|),   r = (x, y) less its mean.
+
+    1 for circular coning, 0 for planar pitching (in any plane, precessing slowly or not) and
+    near 0 for the random motion turbulence forces (the turns cancel); an ellipse with axes
+    a, b lies between. NaN if the RMS motion is below ``min_amplitude`` (radians of tilt:
+    about 0.006 deg), where the ratio means nothing.
     """
     x = np.asarray(tilt_east, dtype=float)
     y = np.asarray(tilt_north, dtype=float)
     if x.size < 3:
         return float("nan")
-    cov = np.cov(np.vstack([x - x.mean(), y - y.mean()]))
-    lo, hi = np.linalg.eigvalsh(cov)
-    if not hi > min_amplitude**2:
+    x = x - x.mean()
+    y = y - y.mean()
+    if not np.mean(x * x + y * y) > min_amplitude**2:
         return float("nan")
-    return float(np.sqrt(max(lo, 0.0) / hi))
+    dx, dy = np.diff(x), np.diff(y)
+    turn = np.sum(x[:-1] * dy - y[:-1] * dx)
+    scale = np.sum(np.hypot(x[:-1], y[:-1]) * np.hypot(dx, dy))
+    return float(abs(turn) / scale) if scale > 0 else float("nan")
 
 
 def steady_altitude(altitude_m, time_s, ratio, tolerance=0.1, hold_s=60.0) -> float:

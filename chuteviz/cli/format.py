@@ -42,9 +42,9 @@ def format_summary(traj: Trajectory) -> str:
         label = "  max total AoA" if i == 0 else "               "
         lines.append(f"{label} {top / 1e3:2.0f}-{bot / 1e3:<2.0f} km  {_fmt_angle(v)}")
     if math.isnan(s.settle_altitude_m):
-        settle = f"never: still above {s.settle_threshold_deg_s:g} deg/s at the end"
+        settle = "never for 60 s"
     else:
-        settle = f"below {s.settle_altitude_m / 1e3:.2f} km"
+        settle = f"from {s.settle_altitude_m / 1e3:.2f} km (for 60 s or more)"
     lines.append(f"  rates < {s.settle_threshold_deg_s:g} deg/s      {settle}")
     st = traj.solver
     if st is not None:

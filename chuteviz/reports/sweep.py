@@ -15,16 +15,16 @@ import numpy as np
 
 from chuteviz.reports.figures import pyplot
 from chuteviz.reports.tables import cell, write_rows
-from chuteviz.studies.case_metrics import METRICS
+from chuteviz.studies.case_metrics import METRICS, TEXT_METRICS
 from chuteviz.studies.spec import SweepSpec
 
 #: The columns before the parameters and metrics.
 ID_COLUMNS = ("case", "status", "seed", "error")
 
 #: The metrics summary.md tabulates (all are in the table).
-_SUMMARY = ("settle_altitude_m", "steady_q_altitude_m", "onset_altitude_m", "cg_fraction_at_onset",
-            "max_alpha_40_10km_deg", "max_alpha_10_0km_deg", "coning_index_10_0km",
-            "impact_speed_m_s")
+_SUMMARY = ("settle_altitude_m", "steady_q_altitude_m", "linear_crossing_m", "onset_altitude_m",
+            "cg_fraction_at_onset", "max_tilt_10_0km_deg", "max_alpha_40_10km_deg",
+            "coning_index_10_0km", "impact_speed_m_s")
 
 _MC_SUMMARY = ("max_alpha_40_10km_deg", "max_alpha_10_0km_deg", "onset_altitude_m",
                "impact_speed_m_s")
@@ -39,7 +39,8 @@ def table(spec: SweepSpec, rows: list[dict]) -> tuple[list[str], list[list[Any]]
         m = r["metrics"]
         body.append([r["case"], r["status"], r["seed"], r["error"],
                      *(r["params"].get(k, "") for k in params),
-                     *(float(m.get(k, math.nan)) for k in METRICS)])
+                     *(str(m.get(k, "")) if k in TEXT_METRICS else float(m.get(k, math.nan))
+                       for k in METRICS)])
     return header, body
 
 
@@ -70,15 +71,64 @@ def _is_numeric(values: list) -> bool:
     return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
 
 
+#: A grid over this key repeats every case with another turbulence field: its values are
+#: replicates, summarised as a spread, never an axis.
+REPLICATE_KEY = "wind.turbulence.seed"
+
+
+def replicated(spec: SweepSpec) -> bool:
+    return len(spec.swept.get(REPLICATE_KEY, ())) > 1
+
+
 def axes_of(spec: SweepSpec) -> tuple[list[str], list[str]]:
-    """(numeric grid keys with more than one value, the other grid keys)."""
-    numeric = [k for k, v in spec.swept.items() if len(v) > 1 and _is_numeric(v)]
-    return numeric, [k for k in spec.swept if k not in numeric]
+    """(numeric grid keys with more than one value, the other grid keys); the turbulence seed
+    is neither."""
+    numeric = [k for k, v in spec.swept.items()
+               if len(v) > 1 and _is_numeric(v) and k != REPLICATE_KEY]
+    return numeric, [k for k in spec.swept if k not in numeric and k != REPLICATE_KEY]
 
 
 def _metric(rows: list[dict], name: str) -> np.ndarray:
     return np.array([r["metrics"].get(name, math.nan) if r["status"] == "ok" else math.nan
                      for r in rows], dtype=float)
+
+
+def _status_counts(rows: list[dict]) -> str:
+    counts: dict[str, int] = {}
+    for r in rows:
+        if r["status"] == "ok":
+            st = r["metrics"].get("onset_status", "")
+            counts[st] = counts.get(st, 0) + 1
+    return ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+
+
+#: The metrics whose spread over turbulence seeds summary.md reports.
+_SPREAD = ("onset_altitude_m", "cg_fraction_at_onset", "linear_crossing_m", "settle_altitude_m",
+           "max_tilt_10_0km_deg", "coning_index_10_0km")
+
+
+def _spread(v: np.ndarray, name: str) -> str:
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return "–"
+    lo, mid, hi = np.min(v), np.median(v), np.max(v)
+    return f"{_fmt(mid, name)} ({_fmt(lo, name)} – {_fmt(hi, name)})"
+
+
+def _spread_section(spec: SweepSpec, rows: list[dict]) -> list[str]:
+    """Median (min – max) over the turbulence seeds of every other grid point."""
+    keys = [k for k in spec.swept if k != REPLICATE_KEY]
+    n = len(spec.swept[REPLICATE_KEY])
+    lines = ["## Spread over turbulence seeds", "",
+             f"Every grid point was run with {n} turbulence fields (`{REPLICATE_KEY}` = "
+             f"{', '.join(cell(v) for v in spec.swept[REPLICATE_KEY])}). Each cell is the median "
+             "(min – max) over them; `onset` counts the onset statuses (docs/sweeps.md).", ""]
+    head = [*(k.split(".")[-1] for k in keys), "onset", *_SPREAD]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for gkey, grows in _groups(rows, keys).items():
+        cells = [*gkey, _status_counts(grows), *(_spread(_metric(grows, n_), n_) for n_ in _SPREAD)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines + [""]
 
 
 def _label(key_values: dict) -> str:
@@ -141,11 +191,14 @@ def summary_markdown(spec: SweepSpec, rows: list[dict], files: list[Path]) -> st
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     else:
+        if replicated(spec):
+            lines += _spread_section(spec, rows)
         lines += ["## Cases", ""]
-        head = ["case", *(k.split(".")[-1] for k in keys), "status", *_SUMMARY]
+        head = ["case", *(k.split(".")[-1] for k in keys), "status", "onset_status", *_SUMMARY]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for r in rows[:500]:
             cells = [str(r["case"]), *(cell(r["params"].get(k, "")) for k in keys), r["status"],
+                     str(r["metrics"].get("onset_status", "")),
                      *(_fmt(float(r["metrics"].get(n, math.nan)), n) for n in _SUMMARY)]
             lines.append("| " + " | ".join(cells) + " |")
         if len(rows) > 500:
@@ -166,6 +219,20 @@ def summary_markdown(spec: SweepSpec, rows: list[dict], files: list[Path]) -> st
 # figures
 
 
+def _over_seeds(rows: list[dict], x_key: str, name: str):
+    """(x, median, min, max) of a metric at each value of x_key, over whatever else varies
+    within the rows (the turbulence seeds); NaN where no case has a finite value."""
+    xs = sorted({float(r["params"][x_key]) for r in rows})
+    mid, lo, hi = [], [], []
+    for x in xs:
+        v = _metric([r for r in rows if float(r["params"][x_key]) == x], name)
+        v = v[np.isfinite(v)]
+        mid.append(np.median(v) if v.size else np.nan)
+        lo.append(np.min(v) if v.size else np.nan)
+        hi.append(np.max(v) if v.size else np.nan)
+    return np.array(xs), np.array(mid), np.array(lo), np.array(hi)
+
+
 def grid_figures(spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
     """For each numeric swept key, the seed's Figs. 17-21 layout: altitudes (settle, onset,
     steady q) with the CG fraction at onset on a second axis; band maxima of alpha_tot; and
@@ -178,36 +245,42 @@ def grid_figures(spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
         return []
     files = []
     for x_key in numeric:
-        group_keys = [k for k in spec.grid if k != x_key] + (
+        group_keys = [k for k in spec.grid if k not in (x_key, REPLICATE_KEY)] + (
             [] if x_key in spec.zipped else list(spec.zipped))
         fig, axs = plt.subplots(1, 3, figsize=(16, 4.8), layout="constrained")
         twin = axs[0].twinx()
         colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
         for gi, (gkey, grows) in enumerate(_groups(rows, group_keys).items()):
-            grows = sorted(grows, key=lambda r: r["params"][x_key])
-            x = np.array([r["params"][x_key] for r in grows], dtype=float)
             col = colors[gi % len(colors)]
             lab = _label(dict(zip(group_keys, gkey)))
-            axs[0].plot(x, _metric(grows, "settle_altitude_m") / 1e3, "o-", color=col,
-                        label=f"settle, {lab}")
-            axs[0].plot(x, _metric(grows, "onset_altitude_m") / 1e3, "s--", color=col,
-                        label=f"instability onset, {lab}")
-            axs[0].plot(x, _metric(grows, "steady_q_altitude_m") / 1e3, "^:", color=col,
-                        alpha=0.6, label=f"steady q, {lab}")
-            twin.plot(x, _metric(grows, "cg_fraction_at_onset"), "x-.", color=col, alpha=0.7)
+
+            def line(ax, name, fmt, scale=1.0, **kw):
+                x, mid, lo, hi = _over_seeds(grows, x_key, name)
+                ax.plot(x, mid * scale, fmt, color=col, **kw)
+                if np.any(hi > lo):   # replicated: the spread over turbulence seeds
+                    ax.fill_between(x, lo * scale, hi * scale, color=col, alpha=0.15, lw=0)
+
+            line(axs[0], "settle_altitude_m", "o-", 1e-3, label=f"settle, {lab}")
+            line(axs[0], "onset_altitude_m", "s--", 1e-3, label=f"instability onset, {lab}")
+            line(axs[0], "linear_crossing_m", "d:", 1e-3, alpha=0.8,
+                 label=f"linear crossing, {lab}")
+            line(axs[0], "steady_q_altitude_m", "^:", 1e-3, alpha=0.6,
+                 label=f"steady q, {lab}")
+            line(twin, "cg_fraction_at_onset", "x-.", alpha=0.7)
             for tag, ls in (("80_40km", ":"), ("40_10km", "--"), ("10_0km", "-")):
-                axs[1].plot(x, _metric(grows, f"max_alpha_{tag}_deg"), "o" + ls, color=col,
-                            label=f"{tag.replace('_', '-')}, {lab}")
-                axs[2].plot(x, _metric(grows, f"coning_index_{tag}"), "o" + ls, color=col,
-                            label=f"{tag.replace('_', '-')}, {lab}")
+                line(axs[1], f"max_alpha_{tag}_deg", "o" + ls,
+                     label=f"{tag.replace('_', '-')}, {lab}")
+                line(axs[2], f"coning_index_{tag}", "o" + ls,
+                     label=f"{tag.replace('_', '-')}, {lab}")
         xl = x_key
         axs[0].set(xlabel=xl, ylabel="altitude [km]",
-                   title="settle / onset / steady-q altitude (x: CG fraction at onset)")
+                   title="settle / onset / linear crossing / steady q (x: CG fraction at onset)"
+                   + (";\nbands: spread over turbulence seeds" if replicated(spec) else ""))
         twin.set_ylabel("CG fraction L_c/L at onset (x markers)")
         twin.set_ylim(0, 1)
         axs[1].set(xlabel=xl, ylabel="max α_tot [deg]", title="largest α_tot per altitude band")
         axs[2].set(xlabel=xl, ylabel="coning index [-]", ylim=(-0.05, 1.05),
-                   title="coning index (0 planar, 1 circular)")
+                   title="coning index (0 planar or random, 1 circular)")
         for ax in axs:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=6)

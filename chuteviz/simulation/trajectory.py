@@ -171,7 +171,8 @@ class Trajectory:
             impact_descent_rate_m_s=float(self.columns["descent_rate_m_s"][-1]),
             max_alpha_by_band_deg=bands,
             settle_altitude_m=metrics.settle_altitude(
-                h, np.degrees(self.columns["rss_rate_rad_s"]), settle_threshold_deg_s),
+                h, self.columns["time_s"], np.degrees(self.columns["rss_rate_rad_s"]),
+                settle_threshold_deg_s),
             settle_threshold_deg_s=settle_threshold_deg_s,
             termination=self.termination,
         )

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from chuteviz.analysis import metrics as m
-from chuteviz.case import MARGIN_BANDS_PCT
+from chuteviz.case import MARGIN_BANDS_PCT, Case
 from chuteviz.simulation.packing import steady_descent_q_pa
 from chuteviz.simulation.trajectory import Trajectory
 
@@ -15,8 +16,11 @@ from chuteviz.simulation.trajectory import Trajectory
 @dataclass(frozen=True)
 class MetricSettings:
     settle_threshold_deg_s: float = 0.1   # RSS rate under which the motion counts as settled
-    onset_threshold_deg: float = 1.0      # alpha_tot that marks instability after settling
-    settle_window_s: float = 30.0         # how long alpha_tot must stay below it first
+    settle_hold_s: float = 60.0           # ... for at least this long
+    onset_threshold_deg: float = 1.0      # tilt envelope that marks an instability onset
+    settle_window_s: float = 30.0         # the envelope's window (longer than a half swing)
+    onset_growth_factor: float = 2.0      # ... and its growth since the linear crossing
+    onset_floor_deg: float = 1e-3         # below this, with no disturbance: "undisturbed"
     resonance_band_pct: float = MARGIN_BANDS_PCT[0]  # |margin| of the reported resonance band
     steady_q_tolerance: float = 0.10      # |q / q_steady - 1| that counts as steady descent
     steady_q_hold_s: float = 60.0         # ... held for at least this long
@@ -26,42 +30,97 @@ class MetricSettings:
 METRICS = {
     "descent_time_s": ("s", "time from release to ground contact"),
     "impact_speed_m_s": ("m/s", "payload speed at ground contact"),
-    "settle_altitude_m": ("m", "highest altitude below which the RSS rate stays under the "
-                               "threshold (NaN: never settles)"),
+    "settle_altitude_m": ("m", "first altitude from which the RSS rate stays under the "
+                               "threshold for 60 s: the release transient has died out "
+                               "(NaN: never)"),
     "steady_q_altitude_m": ("m", "first altitude from which the dynamic pressure stays within "
                                  "10% of its steady-descent value for 60 s (Figs. 18-19)"),
-    "onset_altitude_m": ("m", "altitude where alpha_tot grows past the onset threshold after "
-                              "having settled (NaN: no instability)"),
-    "cg_fraction_at_onset": ("-", "L_c/L at the onset (NaN: no instability)"),
+    "linear_crossing_m": ("m", "altitude where the linearised still-air descent turns unstable "
+                               "(chuteviz stability; NaN: stable everywhere)"),
+    "onset_altitude_m": ("m", "where the tilt envelope of a growing mode passes the onset "
+                              "threshold, below the linear crossing (NaN unless onset_status "
+                              "is 'growing')"),
+    "onset_status": ("", "growing, undisturbed, below-threshold, stable or no-trim "
+                         "(docs/sweeps.md)"),
+    "onset_floor_deg": ("deg", "smallest tilt envelope between the linear crossing and the "
+                               "onset: the residual the mode grew from"),
+    "cg_fraction_at_onset": ("-", "L_c/L at the onset (NaN: no onset)"),
+    "max_tilt_10_0km_deg": ("deg", "largest tilt of the symmetry axis from the vertical below "
+                                   "10 km"),
     "max_alpha_80_40km_deg": ("deg", "largest alpha_tot between 80 and 40 km"),
     "max_alpha_40_10km_deg": ("deg", "largest alpha_tot between 40 and 10 km"),
     "max_alpha_10_0km_deg": ("deg", "largest alpha_tot below 10 km"),
-    "coning_index_80_40km": ("-", "0 planar ... 1 circular coning, 80-40 km (NaN: no motion)"),
+    "coning_index_80_40km": ("-", "0 planar or random ... 1 steady circular coning, 80-40 km "
+                                  "(NaN: no motion)"),
     "coning_index_40_10km": ("-", "the same, 40-10 km"),
     "coning_index_10_0km": ("-", "the same, below 10 km"),
     "resonance_top_m": ("m", "top of the highest |margin| <= 20% band (NaN: none)"),
     "resonance_bottom_m": ("m", "bottom of that band"),
 }
 
+#: Metrics that are words, not numbers.
+TEXT_METRICS = ("onset_status",)
+
+
+def disturbance_m_s(traj: Trajectory) -> np.ndarray:
+    """Size of the wind disturbance acting at each sample [m/s]: the Dryden horizontal RMS at
+    the CG altitude plus the magnitude of every gust active then. The steady profile is not
+    a disturbance (the system trims to it)."""
+    case = traj.case
+    h, t = traj.altitude_m, traj.time_s
+    out = np.zeros_like(h)
+    turb = case.wind.turbulence
+    if turb.enabled:
+        from chuteviz.physics.turbulence import dryden_scales
+        out += dryden_scales(h, turb.intensity, turb.sigma_m_s)[0]
+    for g in case.wind.gusts:
+        hit = np.flatnonzero(h <= g.onset_altitude_m)
+        if hit.size and g.magnitude_m_s > 0:
+            t0 = t[hit[0]]
+            out += np.where((t >= t0) & (t <= t0 + g.duration_s), g.magnitude_m_s, 0.0)
+    return out
+
+
+def linear_crossing_m(case: Case) -> tuple[float, bool]:
+    """(altitude where the linearised descent turns unstable, whether a trim was found)."""
+    from chuteviz.analysis.stability import StabilityError, modes
+
+    try:
+        prof = modes(case, np.linspace(0.0, max(case.initial.altitude_m, 1.0), 41))
+    except StabilityError:
+        return math.nan, False
+    return prof.crossing_altitude_m(), True
+
 
 def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) -> dict:
     """Every metric of :data:`METRICS` for one trajectory."""
     h, t = traj.altitude_m, traj.time_s
     alpha = np.degrees(traj.total_angle_of_attack_rad)
+    tilt = m.tilt_deg(traj.pitch_rad, traj.yaw_rad)
     out = {
         "descent_time_s": float(t[-1]) if traj.termination == "impact" else float("nan"),
         "impact_speed_m_s": (float(traj.payload_speed_m_s[-1]) if traj.termination == "impact"
                              else float("nan")),
-        "settle_altitude_m": m.settle_altitude(h, np.degrees(traj.rss_rate_rad_s),
-                                               settings.settle_threshold_deg_s),
+        "settle_altitude_m": m.settle_altitude(h, t, np.degrees(traj.rss_rate_rad_s),
+                                               settings.settle_threshold_deg_s,
+                                               settings.settle_hold_s),
     }
     out["steady_q_altitude_m"] = m.steady_altitude(
         h, t, traj.dynamic_pressure_pa / steady_descent_q_pa(traj.case),
         settings.steady_q_tolerance, settings.steady_q_hold_s)
-    onset, i = m.onset_altitude(h, alpha, t, settings.onset_threshold_deg,
-                                settings.settle_window_s)
-    out["onset_altitude_m"] = onset
-    out["cg_fraction_at_onset"] = float(traj.cg_fraction[i]) if i >= 0 else float("nan")
+    cross, trimmed = linear_crossing_m(traj.case)
+    onset = m.instability_onset(t, h, tilt, cross, disturbance_m_s(traj),
+                                threshold_deg=settings.onset_threshold_deg,
+                                window_s=settings.settle_window_s,
+                                growth_factor=settings.onset_growth_factor,
+                                floor_deg=settings.onset_floor_deg)
+    out["linear_crossing_m"] = cross
+    out["onset_altitude_m"] = onset.altitude_m
+    out["onset_status"] = onset.status if trimmed else "no-trim"
+    out["onset_floor_deg"] = onset.floor_deg
+    out["cg_fraction_at_onset"] = (float(traj.cg_fraction[onset.index])
+                                   if onset.status == "growing" else float("nan"))
+    out["max_tilt_10_0km_deg"] = m.band_maximum(h, tilt, 10000.0, 0.0)
     length = traj.payload_to_cg_m + traj.canopy_to_cg_m
     tilt_e = (traj.canopy_east_m - traj.payload_east_m) / length
     tilt_n = (traj.canopy_north_m - traj.payload_north_m) / length
