@@ -219,6 +219,15 @@ def summary_markdown(spec: SweepSpec, rows: list[dict], files: list[Path]) -> st
 # figures
 
 
+def _seed_line(ax, rows, x_key, name, fmt, scale, color, **kw):
+    """A metric against x_key: the median line, and the band of its spread over turbulence
+    seeds where the rows hold several."""
+    x, mid, lo, hi = _over_seeds(rows, x_key, name)
+    ax.plot(x, mid * scale, fmt, color=color, **kw)
+    if np.any(hi > lo):
+        ax.fill_between(x, lo * scale, hi * scale, color=color, alpha=0.15, lw=0)
+
+
 def _over_seeds(rows: list[dict], x_key: str, name: str):
     """(x, median, min, max) of a metric at each value of x_key, over whatever else varies
     within the rows (the turbulence seeds); NaN where no case has a finite value."""
@@ -254,11 +263,8 @@ def grid_figures(spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
             col = colors[gi % len(colors)]
             lab = _label(dict(zip(group_keys, gkey)))
 
-            def line(ax, name, fmt, scale=1.0, **kw):
-                x, mid, lo, hi = _over_seeds(grows, x_key, name)
-                ax.plot(x, mid * scale, fmt, color=col, **kw)
-                if np.any(hi > lo):   # replicated: the spread over turbulence seeds
-                    ax.fill_between(x, lo * scale, hi * scale, color=col, alpha=0.15, lw=0)
+            def line(ax, name, fmt, scale=1.0, _g=grows, _c=col, _x=x_key, **kw):
+                _seed_line(ax, _g, _x, name, fmt, scale, _c, **kw)
 
             line(axs[0], "settle_altitude_m", "o-", 1e-3, label=f"settle, {lab}")
             line(axs[0], "onset_altitude_m", "s--", 1e-3, label=f"instability onset, {lab}")
