@@ -27,7 +27,7 @@ from chuteviz.errors import CaseError
 EQUATION_FORMS = ("consistent", "as-published")
 PLANETS = ("earth", "mars")
 APPARENT_MASS_MODELS = ("k_app", "half_sphere")
-GUST_SHAPES = ("step", "1-cosine")
+GUST_SHAPES = ("step", "1-cosine", "ramp")
 
 
 # ------------------------------------------------------------------------------------------
@@ -165,10 +165,13 @@ class GustSpec:
     magnitude_m_s: float = _spec(1.0, _nonneg("m/s"), "peak horizontal wind speed [m/s]")
     direction_deg: float = _spec(0.0, None,
                                  "azimuth the air moves toward, clockwise from north [deg]")
-    shape: str = _spec("1-cosine", _one_of(GUST_SHAPES), "step or 1-cosine")
+    shape: str = _spec("1-cosine", _one_of(GUST_SHAPES), "1-cosine, step or ramp")
     duration_s: float = _spec(10.0, _positive("s"),
-                              "length of the gust [s]; a step may be inf (persists)",
-                              finite=False)
+                              "length of the gust [s] (a ramp's rise time); a step may be inf "
+                              "(persists)", finite=False)
+    length_m: float = _spec(0.0, _nonneg("m"),
+                            "length of air the gust spans [m] instead of a duration (0: use "
+                            "duration_s); flown at the steady-descent airspeed at onset")
 
 
 #: |f_PVS - f_n| / f_n thresholds [%] of the seed: 20 % bounds the altitudes where the drop
@@ -217,7 +220,7 @@ class WindSpec:
     north_m_s: tuple[float, ...] = _spec((), None, "inline profile north components [m/s]")
     gusts: tuple[GustSpec, ...] = _spec((), None, "[[wind.gusts]] tables")
     gust_fluid_acceleration: bool = _spec(
-        False, None, "add the apparent-mass force m_app dw/dt of a gust (1-cosine only)")
+        False, None, "add the apparent-mass force m_app dw/dt of a gust (1-cosine or ramp)")
     turbulence: TurbulenceSpec = field(default_factory=TurbulenceSpec)
 
 
@@ -405,12 +408,15 @@ def _validate_case(case: Case) -> None:
         if w.profile:
             raise CaseError("wind.profile", "give either a profile file or an inline profile")
     for i, g in enumerate(w.gusts):
-        if g.shape == "1-cosine" and not math.isfinite(g.duration_s):
+        if g.shape != "step" and not math.isfinite(g.duration_s):
             raise CaseError(f"wind.gusts[{i}].duration_s",
-                            "a 1-cosine gust needs a finite duration")
+                            f"a {g.shape} gust needs a finite duration")
+        if g.length_m > 0 and not math.isfinite(g.length_m):
+            raise CaseError(f"wind.gusts[{i}].length_m", "give a finite length in metres")
         if w.gust_fluid_acceleration and g.shape == "step":
             raise CaseError(f"wind.gusts[{i}].shape", "a step gust has an infinite fluid "
-                            "acceleration; use '1-cosine' with wind.gust_fluid_acceleration")
+                            "acceleration; use '1-cosine' or 'ramp' with "
+                            "wind.gust_fluid_acceleration")
     r = case.resonance
     for key in ("map_altitude_m", "map_velocity_m_s", "map_strouhal"):
         lo, hi = getattr(r, key)

@@ -168,6 +168,40 @@ def test_gust_switches_on_at_its_onset_altitude_with_its_shape():
     assert np.degrees(traj.total_angle_of_attack_rad).max() > 5.0
 
 
+def _onset_time(traj, speed):
+    on = np.flatnonzero(speed > 0)
+    first = on[0]
+    h0, h1 = traj.altitude_m[first - 1], traj.altitude_m[first]
+    dt = traj.time_s[first] - traj.time_s[first - 1]
+    return on, traj.time_s[first - 1] + (h0 - 20000.0) / (h0 - h1) * dt
+
+
+def test_ramp_gust_rises_linearly_and_holds():
+    """A 25 m/s ramp over 10 s: reference w(tau) = 25 min(tau / 10, 1), written here."""
+    traj = chuteviz.simulate(load_case("gust-25-single", {"wind.gusts[0].shape": "ramp"}))
+    speed = np.hypot(traj.wind_east_m_s, traj.wind_north_m_s)
+    on, t0 = _onset_time(traj, speed)
+    tau = traj.time_s[on] - t0
+    np.testing.assert_allclose(speed[on], 25.0 * np.minimum(tau / 10.0, 1.0), atol=2e-3)
+    assert tau.max() > 100.0  # held to the ground
+
+
+def test_gust_by_length_is_flown_through_in_about_its_length():
+    """length_m = 200: the duration is 200 m over the IV.B steady-descent speed at 20 km;
+    the air path actually flown during the gust (the integral of the airspeed) is within
+    1 % of 200 m."""
+    case = load_case("gust-25-single", {"wind.gusts[0].length_m": 200.0})
+    traj = chuteviz.simulate(case)
+    speed = np.hypot(traj.wind_east_m_s, traj.wind_north_m_s)
+    on, t0 = _onset_time(traj, speed)
+    flown = np.trapezoid(traj.airspeed_m_s[on], traj.time_s[on])
+    assert abs(flown - 200.0) <= 2.0
+    rho = 0.0889  # USSA-76 at 20 km [kg/m^3], Table I of the standard
+    v = math.sqrt(1450.0 * 9.80665 / (0.5 * rho * simulation.drag_area_m2(case)))
+    tau = traj.time_s[on] - t0
+    assert abs(tau.max() - 200.0 / v) <= 0.06  # one output sample
+
+
 def test_leaving_the_atmosphere_is_an_error_not_an_extrapolation():
     """Launched upward at 3 km/s from 80 km the system would leave US1976's 86 km top."""
     case = load_case("baseline", {"initial.velocity_m_s": [0.0, 0.0, -3000.0]})

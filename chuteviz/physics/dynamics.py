@@ -119,7 +119,7 @@ GUST_ONSET, GUST_MAG, GUST_DIR_E, GUST_DIR_N, GUST_SHAPE, GUST_DURATION = range(
 WIND_EAST, WIND_NORTH, WIND_SIGMA_H, WIND_SIGMA_V = 1, 2, 3, 4
 WIND_UP = 3
 WIND_COLUMNS = 5
-SHAPE_STEP, SHAPE_ONE_MINUS_COS = 0.0, 1.0
+SHAPE_STEP, SHAPE_ONE_MINUS_COS, SHAPE_RAMP = 0.0, 1.0, 2.0
 
 _cg_split = njit(cache=True, error_model="numpy")(_mass.cg_split)
 _total_inertia = njit(cache=True, error_model="numpy")(_mass.total_inertia)
@@ -197,6 +197,14 @@ def _wind(t, h, s, p, wind, gusts, gust_t0):
                 continue
             s = gusts[k, GUST_MAG]
             ds = 0.0
+        elif gusts[k, GUST_SHAPE] == SHAPE_RAMP:
+            # linear rise over the duration, then held: a shear into a new steady wind
+            if tau < dur:
+                s = gusts[k, GUST_MAG] * tau / dur
+                ds = gusts[k, GUST_MAG] / dur
+            else:
+                s = gusts[k, GUST_MAG]
+                ds = 0.0
         else:
             if tau > dur:
                 continue
@@ -582,9 +590,9 @@ def _range_status(aux, p, atm, wind, diag):
 @njit(cache=True, error_model="numpy", inline="always")
 def _limit_at_step_gust_ends(t, h, gusts, gust_t0):
     """The step size h, shortened so that no step crosses the end of an active step gust (a
-    discontinuity in the wind)."""
+    discontinuity in the wind) or of a ramp (one in its rate)."""
     for gi in range(gusts.shape[0]):
-        if gusts[gi, GUST_SHAPE] == SHAPE_STEP and not np.isnan(gust_t0[gi]):
+        if gusts[gi, GUST_SHAPE] != SHAPE_ONE_MINUS_COS and not np.isnan(gust_t0[gi]):
             t_off = gust_t0[gi] + gusts[gi, GUST_DURATION]
             if t_off > t + 1e-12 and t + h > t_off:
                 h = t_off - t

@@ -82,6 +82,14 @@ def drag_area_m2(case: Case, canopy_c_t: float | None = None) -> float:
     return c_t * float(aero.reference_area_m2(case.canopy.diameter_m)) + case.payload.drag_area_m2
 
 
+def steady_descent_speed_m_s(case: Case, altitude_m: float) -> float:
+    """Steady-descent airspeed at an altitude [m/s] (seed IV.B eq. 1,
+    :func:`chuteviz.physics.shedding.steady_descent_velocity`)."""
+    rho = float(atmosphere_for(case)(np.array([altitude_m])).density_kg_m3[0])
+    return float(shedding.steady_descent_velocity(rho, case.system_mass_kg, drag_area_m2(case),
+                                                  gravity_for(case)))
+
+
 def steady_descent_q_pa(case: Case) -> float:
     """Dynamic pressure of the case's steady descent at alpha = 0, drag = weight [Pa]
     (:func:`chuteviz.physics.shedding.steady_dynamic_pressure`)."""
@@ -285,6 +293,19 @@ def _wind_table(case: Case, model) -> tuple[np.ndarray, int]:
     return np.ascontiguousarray(np.vstack([alt, path])), len(alt)
 
 
+_GUST_SHAPES = {"step": dyn.SHAPE_STEP, "1-cosine": dyn.SHAPE_ONE_MINUS_COS,
+                "ramp": dyn.SHAPE_RAMP}
+
+
+def gust_duration_s(case: Case, gust) -> float:
+    """A gust's duration [s]: ``duration_s``, or for a gust given by its length, the time the
+    system takes to fly through ``length_m`` of air at the steady-descent airspeed at the
+    onset altitude (seed IV.B; by 20 km the presets are within 1 % of it, docs/case-files.md)."""
+    if gust.length_m > 0:
+        return gust.length_m / steady_descent_speed_m_s(case, gust.onset_altitude_m)
+    return gust.duration_s
+
+
 def _gust_table(case: Case) -> np.ndarray:
     """One row per gust in the kernel's GUST_* layout."""
     gusts = np.zeros((len(case.wind.gusts), 6))
@@ -298,8 +319,8 @@ def _gust_table(case: Case) -> np.ndarray:
         row[dyn.GUST_ONSET] = g.onset_altitude_m
         row[dyn.GUST_MAG] = g.magnitude_m_s
         row[dyn.GUST_DIR_E], row[dyn.GUST_DIR_N] = math.sin(az), math.cos(az)
-        row[dyn.GUST_SHAPE] = dyn.SHAPE_STEP if g.shape == "step" else dyn.SHAPE_ONE_MINUS_COS
-        row[dyn.GUST_DURATION] = g.duration_s
+        row[dyn.GUST_SHAPE] = _GUST_SHAPES[g.shape]
+        row[dyn.GUST_DURATION] = gust_duration_s(case, g)
     return gusts
 
 

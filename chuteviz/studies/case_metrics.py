@@ -9,7 +9,7 @@ import numpy as np
 
 from chuteviz.analysis import metrics as m
 from chuteviz.case import MARGIN_BANDS_PCT, Case
-from chuteviz.simulation.packing import steady_descent_q_pa
+from chuteviz.simulation.packing import gust_duration_s, steady_descent_q_pa
 from chuteviz.simulation.trajectory import Trajectory
 
 
@@ -64,8 +64,8 @@ TEXT_METRICS = ("onset_status",)
 
 def disturbance_m_s(traj: Trajectory) -> np.ndarray:
     """Size of the wind disturbance acting at each sample [m/s]: the Dryden horizontal RMS at
-    the CG altitude plus the magnitude of every gust active then. The steady profile is not
-    a disturbance (the system trims to it)."""
+    the CG altitude plus the magnitude of every gust within its duration. The steady profile
+    is not a disturbance (the system trims to it)."""
     case = traj.case
     h, t = traj.altitude_m, traj.time_s
     out = np.zeros_like(h)
@@ -77,7 +77,9 @@ def disturbance_m_s(traj: Trajectory) -> np.ndarray:
         hit = np.flatnonzero(h <= g.onset_altitude_m)
         if hit.size and g.magnitude_m_s > 0:
             t0 = t[hit[0]]
-            out += np.where((t >= t0) & (t <= t0 + g.duration_s), g.magnitude_m_s, 0.0)
+            # while it changes: a ramp's held wind is a steady one the system trims to
+            out += np.where((t >= t0) & (t <= t0 + gust_duration_s(case, g)), g.magnitude_m_s,
+                            0.0)
     return out
 
 
