@@ -390,6 +390,17 @@ def _build(cls, data: dict, prefix: str):
     return cls(**kwargs)
 
 
+def _validate_gusts(w: WindSpec) -> None:
+    for i, g in enumerate(w.gusts):
+        if g.shape != "step" and not math.isfinite(g.duration_s):
+            raise CaseError(f"wind.gusts[{i}].duration_s",
+                            f"a {g.shape} gust needs a finite duration")
+        if w.gust_fluid_acceleration and g.shape == "step":
+            raise CaseError(f"wind.gusts[{i}].shape", "a step gust has an infinite fluid "
+                            "acceleration; use '1-cosine' or 'ramp' with "
+                            "wind.gust_fluid_acceleration")
+
+
 def _validate_case(case: Case) -> None:
     w = case.wind
     if case.planet != "earth" and w.turbulence.intensity != "none" \
@@ -407,16 +418,7 @@ def _validate_case(case: Case) -> None:
             raise CaseError("wind.altitude_m", "altitudes must be strictly increasing")
         if w.profile:
             raise CaseError("wind.profile", "give either a profile file or an inline profile")
-    for i, g in enumerate(w.gusts):
-        if g.shape != "step" and not math.isfinite(g.duration_s):
-            raise CaseError(f"wind.gusts[{i}].duration_s",
-                            f"a {g.shape} gust needs a finite duration")
-        if g.length_m > 0 and not math.isfinite(g.length_m):
-            raise CaseError(f"wind.gusts[{i}].length_m", "give a finite length in metres")
-        if w.gust_fluid_acceleration and g.shape == "step":
-            raise CaseError(f"wind.gusts[{i}].shape", "a step gust has an infinite fluid "
-                            "acceleration; use '1-cosine' or 'ramp' with "
-                            "wind.gust_fluid_acceleration")
+    _validate_gusts(w)
     r = case.resonance
     for key in ("map_altitude_m", "map_velocity_m_s", "map_strouhal"):
         lo, hi = getattr(r, key)

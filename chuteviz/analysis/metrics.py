@@ -130,7 +130,9 @@ ONSET_STATUSES = {
                        "stayed under the threshold down to the ground",
     "stable": "the linearised descent is stable at every altitude: any motion is a forced "
               "response, not an instability",
-    "no-trim": "no steady-descent trim to linearise about (e.g. a glide-trim canopy)",
+    "neutral": "nothing grows, but the least damped mode is neutral (zeta < 0.001): motion "
+               "persists without growing or dying out",
+    "no-trim": "no steady-descent trim to linearise about",
 }
 
 

@@ -353,9 +353,9 @@ class ModeProfile:
         return np.sqrt(self.trims[:, 0] ** 2 + self.trims[:, 2] ** 2)
 
     def crossing_altitude_m(self) -> float:
-        """The highest altitude where, descending, the largest real part first crosses 0 from
-        below (an eigenvalue enters the right half plane), bisected to 1 m between grid
-        points; NaN if it never does."""
+        """The highest altitude where, descending, the largest real part first turns positive
+        (an eigenvalue enters the right half plane, from the left or from neutral), bisected
+        to 1 m between grid points; NaN if it never does."""
         return self.crossing_m
 
     def table(self) -> dict[str, np.ndarray]:
@@ -383,19 +383,30 @@ def _growth_at(packed, alpha_t: float, v_guess_fn, h: float, tol: float) -> floa
     return float(damping_profile(jacs, ok, tol)[1][0])
 
 
+#: A largest real part below this [1/s] counts as neutral, not growing: it doubles in more
+#: than ln 2 / 1e-4 s = 1.9 h, longer than any descent. (With ``canopy.aoa_reference = "cg"``
+#: the undamped pendulum's real part is ~1e-6 1/s at every altitude.) At pitch-10's printed-
+#: sign crossing the real part changes by 3e-5 1/s per metre, so this moves it by ~3 m.
+GROWTH_TOL_1_S = 1e-4
+
+
 def refine_crossing(packed, alpha_t: float, v_guess_fn, altitude_m, sigma, tol: float,
                     resolution_m: float = 1.0) -> float:
-    """The grid's first crossing of the largest real part through 0 (descending), refined by
-    bisection to ``resolution_m`` with fresh linearisations; NaN if it never crosses."""
+    """The highest altitude where, descending, the largest real part turns positive (from
+    negative or from neutral), refined by bisection to ``resolution_m`` with fresh
+    linearisations; the top of the grid if it is positive there already; NaN if it never is.
+    A real part under :data:`GROWTH_TOL_1_S` is neutral, not growing."""
     h = np.asarray(altitude_m, dtype=float)
     order = np.argsort(-h)
     h, s = h[order], np.asarray(sigma, dtype=float)[order]
+    if len(h) and s[0] > GROWTH_TOL_1_S:
+        return float(h[0])
     for i in range(1, len(h)):
-        if s[i - 1] < 0 <= s[i]:
-            hi, lo = h[i - 1], h[i]  # stable at hi, unstable at lo
+        if s[i - 1] <= GROWTH_TOL_1_S < s[i]:
+            hi, lo = h[i - 1], h[i]  # not growing at hi, growing at lo
             while hi - lo > resolution_m:
                 mid = 0.5 * (hi + lo)
-                if _growth_at(packed, alpha_t, v_guess_fn, mid, tol) < 0:
+                if not _growth_at(packed, alpha_t, v_guess_fn, mid, tol) > GROWTH_TOL_1_S:
                     hi = mid
                 else:
                     lo = mid

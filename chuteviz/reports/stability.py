@@ -46,16 +46,27 @@ def _band_summary(profile: st.ModeProfile) -> list[tuple[str, float, float, str]
     return out
 
 
+#: A least damping ratio below this, with no growing eigenvalue, is reported as neutral, not
+#: stable: a disturbance takes more than 1/(2 pi 0.001) = 160 swing periods to halve.
+NEUTRAL_ZETA = 1e-3
+
+
 def verdict(profile: st.ModeProfile) -> list[str]:
     """A few lines a user reads first."""
     cross = profile.crossing_altitude_m()
     lines = [f"trim: alpha_t = {profile.alpha_trim_deg:.1f} deg "
              f"({'statically stable' if profile.trim_stable else 'statically UNSTABLE'} "
              "equilibrium), frozen density, still air"]
-    if math.isnan(cross):
+    zmin = float(np.nanmin(profile.min_damping_ratio))
+    if math.isnan(cross) and zmin < NEUTRAL_ZETA:
+        k = int(np.nanargmin(profile.min_damping_ratio))
+        lines.append("NEUTRAL: no eigenvalue grows, but the least damped mode has zeta = "
+                     f"{zmin:.1e} (at {profile.altitude_m[k] / 1e3:.0f} km): a disturbance "
+                     "there neither grows nor dies out")
+    elif math.isnan(cross):
         lines.append("stable at every altitude from "
                      f"{profile.altitude_m.max() / 1e3:.0f} km to the ground: no eigenvalue "
-                     "in the right half plane")
+                     f"in the right half plane, least damping zeta = {zmin:.3f}")
     else:
         order = np.argsort(profile.altitude_m)
         m_app = float(np.interp(cross, profile.altitude_m[order],
@@ -75,7 +86,9 @@ def verdict(profile: st.ModeProfile) -> list[str]:
         lines.append(f"fastest growth {g:.3f} 1/s (amplitude doubles in "
                      f"{math.log(2) / g:.1f} s) near the ground")
     for label, z, h, name in _band_summary(profile):
-        lines.append(f"least damping {label}: zeta = {z:.3f} ({name}, at {h / 1e3:.1f} km)")
+        neutral = ", neutral" if abs(z) < NEUTRAL_ZETA else ""
+        lines.append(f"least damping {label}: zeta = {z:.3f} ({name}, at {h / 1e3:.1f} km"
+                     f"{neutral})")
     return lines
 
 

@@ -40,7 +40,7 @@ METRICS = {
     "onset_altitude_m": ("m", "where the tilt envelope of a growing mode passes the onset "
                               "threshold, below the linear crossing (NaN unless onset_status "
                               "is 'growing')"),
-    "onset_status": ("", "growing, undisturbed, below-threshold, stable or no-trim "
+    "onset_status": ("", "growing, undisturbed, below-threshold, stable, neutral or no-trim "
                          "(docs/sweeps.md)"),
     "onset_floor_deg": ("deg", "smallest tilt envelope between the linear crossing and the "
                                "onset: the residual the mode grew from"),
@@ -83,15 +83,22 @@ def disturbance_m_s(traj: Trajectory) -> np.ndarray:
     return out
 
 
-def linear_crossing_m(case: Case) -> tuple[float, bool]:
-    """(altitude where the linearised descent turns unstable, whether a trim was found)."""
+#: A least damping ratio under this, with nothing growing, makes the onset status "neutral"
+#: (the same threshold as ``chuteviz stability``'s NEUTRAL verdict).
+NEUTRAL_ZETA = 1e-3
+
+
+def linear_crossing_m(case: Case) -> tuple[float, str]:
+    """(altitude where the linearised descent turns unstable, and "" or the status that
+    replaces "stable" when it never does: "neutral" or "no-trim")."""
     from chuteviz.analysis.stability import StabilityError, modes
 
     try:
         prof = modes(case, np.linspace(0.0, max(case.initial.altitude_m, 1.0), 41))
     except StabilityError:
-        return math.nan, False
-    return prof.crossing_altitude_m(), True
+        return math.nan, "no-trim"
+    neutral = float(np.nanmin(prof.min_damping_ratio)) < NEUTRAL_ZETA
+    return prof.crossing_altitude_m(), "neutral" if neutral else ""
 
 
 def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) -> dict:
@@ -110,7 +117,7 @@ def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) 
     out["steady_q_altitude_m"] = m.steady_altitude(
         h, t, traj.dynamic_pressure_pa / steady_descent_q_pa(traj.case),
         settings.steady_q_tolerance, settings.steady_q_hold_s)
-    cross, trimmed = linear_crossing_m(traj.case)
+    cross, instead = linear_crossing_m(traj.case)
     onset = m.instability_onset(t, h, tilt, cross, disturbance_m_s(traj),
                                 threshold_deg=settings.onset_threshold_deg,
                                 window_s=settings.settle_window_s,
@@ -118,7 +125,7 @@ def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) 
                                 floor_deg=settings.onset_floor_deg)
     out["linear_crossing_m"] = cross
     out["onset_altitude_m"] = onset.altitude_m
-    out["onset_status"] = onset.status if trimmed else "no-trim"
+    out["onset_status"] = instead if (instead and onset.status == "stable") else onset.status
     out["onset_floor_deg"] = onset.floor_deg
     out["cg_fraction_at_onset"] = (float(traj.cg_fraction[onset.index])
                                    if onset.status == "growing" else float("nan"))
