@@ -23,7 +23,10 @@ uses, also linearised them. This module does that for chuteviz's own right-hand 
 
    The trim reported first is the lowest *statically stable* one (dC_N/dalpha > 0).
    The steady *coning* seen in simulation with the ``trim15`` table (``coning-trim15``) is
-   this glide seen from the ground: with roll ignored, the glide azimuth turns slowly.
+   not this glide: the glide has no tilt and no rates, the cone a 16 deg tilt and about
+   6.5 deg/s. The cone is a limit cycle the linearisation about the glide does not describe;
+   it finds the glide's lateral pendulum neutral (zeta ~ 0), which ``chuteviz stability``
+   reports as NEUTRAL, not stable.
 3. **Jacobian** by central differences of the compiled RHS, with steps of 1e-6 of each
    state's scale (speed V for velocities, 1 rad for angles, V/L for rates). The error is
    estimated by Richardson comparison with steps twice as large and returned

@@ -173,16 +173,13 @@ def summary_markdown(spec: SweepSpec, rows: list[dict], files: list[Path]) -> st
     keys = list(spec.swept)
     if spec.mc_n:
         lines += ["## Monte Carlo statistics", "",
-                  "Per grid point: the fraction of cases with an instability onset, and the "
+                  "Per grid point: the onset statuses (docs/sweeps.md), and the "
                   "5th/50th/95th percentiles of each metric over the cases that ran.", ""]
-        head = [*(k.split(".")[-1] for k in keys), "n", "unstable",
+        head = [*(k.split(".")[-1] for k in keys), "n", "onset",
                 *[f"{n} p5 / p50 / p95" for n in _MC_SUMMARY]]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for gkey, grows in _groups(rows, keys).items():
-            onset = _metric(grows, "onset_altitude_m")
-            n_ok = sum(r["status"] == "ok" for r in grows)
-            cells = [*gkey, str(len(grows)),
-                     f"{np.sum(np.isfinite(onset)) / max(n_ok, 1):.1%}"]
+            cells = [*gkey, str(len(grows)), _status_counts(grows)]
             for name in _MC_SUMMARY:
                 v = _metric(grows, name)
                 v = v[np.isfinite(v)]
