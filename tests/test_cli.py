@@ -31,7 +31,7 @@ def test_simulate_prints_the_summary():
     assert r.returncode == 0, r.stderr
     out = r.stdout
     for words in ("descent time", "impact speed", "max total AoA", "80-40 km", "40-10 km",
-                  "10-0  km", "rates < 0.1 deg/s", "below 56."):
+                  "10-0  km", "rates < 0.1 deg/s", "from 56."):
         assert words in out
 
 

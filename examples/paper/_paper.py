@@ -139,8 +139,8 @@ def markdown(rows: list[Row], seconds: float, quick: bool, image_prefix: str) ->
         "",
         "1. **The printed Q equation.** Its gravity moment has the opposite sign to the P "
         "equation's (docs/equations.md §5). With it, pitch and yaw have different stiffness: "
-        "the pitch plane turns statically unstable once the canopy's apparent mass makes the "
-        "CG move past the canopy side (the linear crossing, ~11 km for Tables 1-2). Every "
+        "the pitch plane turns statically unstable once the canopy's apparent mass exceeds the "
+        "system mass (the linear crossing, 11.25 km for Tables 1-2; docs/stability.md). Every "
         "low-altitude instability and every coning motion the seed shows needs that sign. The "
         "consistent (axisymmetric) system damps all of them.",
         "2. **The seed's undisturbed runs.** After the damped mid-altitude phase the residual "

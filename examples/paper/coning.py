@@ -94,7 +94,7 @@ def run(study) -> list[Row]:
         f"decays from {pk8['consistent']:.0e} deg/s at 40 km to {low8['consistent']:.0e} "
         "deg/s at 12-10 km",
         "not reproduced", "nothing re-excites an undisturbed system between 40 and 10 km in "
-                          "either form; the seed's re-excitation is not in its equations",
+                          "either form: the equations hold no source for it",
         img8, {"peak_rss_deg_s": pk8}))
 
     fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")

@@ -85,8 +85,8 @@ def run(study) -> list[Row]:
         f"rates under 0.1 deg/s from {fmt_km(s['as-published'])}",
         f"rates under 0.1 deg/s from {fmt_km(s['consistent'])}",
         "partly",
-        "damps as the seed says, about 10 km higher: the settle altitude depends on the "
-        "threshold (the seed gives none) and on the start at 100 m/s, far from steady descent",
+        f"damps as the seed says, {(s['consistent'] - 45e3) / 1e3:.0f} km higher; the seed "
+        "gives no threshold (here 0.1 deg/s held for 60 s)",
         img2, {"settle_m": s}))
 
     turb = {f: [study.run("pitch-10", f, f"light{k}", **LIGHT, **{"wind.turbulence.seed": k})
@@ -124,8 +124,8 @@ def run(study) -> list[Row]:
         f"response, max tilt {min(cons_tilt):.0f}-{max(cons_tilt):.0f} deg below 10 km, "
         f"no onset",
         "partly",
-        "the low-altitude instability exists only with the printed sign; it starts ~3 km "
-        "higher than the seed's 8 km once anything disturbs the residual",
+        f"the low-altitude instability exists only with the printed sign; in light turbulence "
+        f"it starts {(np.median(on) - 8e3) / 1e3:.1f} km higher than the seed's 8 km",
         img3, {"onset_light_m": on.tolist(), "undisturbed_1deg_m": old}))
 
     # Fig. 4: apparent mass
