@@ -134,17 +134,17 @@ def profile_figure(profile: st.ModeProfile, ivb_fn: np.ndarray, out: Path) -> Pa
 
 
 def _report_md(profile: st.ModeProfile, ivb_fn: np.ndarray, traj: Trajectory | None,
-               sim_onset: float | None, files: dict[str, Path]) -> str:
+               sim_onset: tuple[float, str] | None, files: dict[str, Path]) -> str:
     c = profile.case
     lines = [f"# Linear stability: {c.name}", "", c.description, "",
              f"Equations: {c.equations}; planet: {c.planet}; "
              f"{len(profile.altitude_m)} altitudes.", "", "## Verdict", ""]
     lines += [f"- {v}" for v in verdict(profile)]
     if traj is not None:
-        onset = ("none" if sim_onset is None or math.isnan(sim_onset)
-                 else f"{sim_onset / 1e3:.2f} km")
+        alt, status = sim_onset if sim_onset is not None else (math.nan, "not run")
+        onset = f"{alt / 1e3:.2f} km" if math.isfinite(alt) else "none"
         lines += [f"- simulated from the case's initial conditions: instability onset "
-                  f"(α_tot > 1° after settling, docs/sweeps.md) {onset}"]
+                  f"{onset} (`{status}`, docs/sweeps.md), beside the linear crossing above"]
     if profile.other_trims_deg:
         lines += ["", "Other equilibria found: " + ", ".join(
             f"α_t = {a:g}° ({'stable' if s else 'unstable'})" for a, s in profile.other_trims_deg)]
@@ -204,7 +204,8 @@ def write_profile_outputs(profile: st.ModeProfile, traj: Trajectory | None, out_
         from chuteviz.telemetry.modes import write_modes_mcap
         from chuteviz.viewer import app
 
-        sim_onset = case_metrics(traj)["onset_altitude_m"]
+        got = case_metrics(traj)
+        sim_onset = (got["onset_altitude_m"], got["onset_status"])
         along = st.modes_along(profile, traj.altitude_m)
         files["recording"] = app.write_rrd(
             app.scene([traj]), out / "stability.rrd",

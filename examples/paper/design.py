@@ -10,6 +10,7 @@ value and one seed) and draws the median over seeds with the min-max band.
 from __future__ import annotations
 
 import json
+import math
 import tomllib
 from pathlib import Path
 
@@ -30,10 +31,13 @@ def _dumps(data: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _sweep(study, name: str, extra_set: dict | None = None, tag: str = "") -> list[dict]:
+def _sweep(study, name: str, extra_set: dict | None = None, tag: str = "",
+           seeds: list | None = None) -> list[dict]:
     """One example sweep, reduced in --quick (every other grid value, one seed), written as a
     sweep file under OUT/sweeps/ so that it can be rerun exactly."""
     data = tomllib.loads((SWEEPS / f"{name}.toml").read_text())
+    if seeds is not None:
+        data["grid"]["wind.turbulence.seed"] = seeds
     if study.quick:
         for key, values in data["grid"].items():
             if key == "wind.turbulence.seed":
@@ -42,13 +46,16 @@ def _sweep(study, name: str, extra_set: dict | None = None, tag: str = "") -> li
                 data["grid"][key] = values[::2]
     data.setdefault("set", {}).update(extra_set or {})
     data["name"] = name + tag
+    # with --keep-sweep-logs, every case's log (0.5 Hz: enough to view the runs; the figures
+    # use the tables)
+    data["output"] = {"save_mcap": study.keep_sweep_logs, "mcap_rate_hz": 0.5}
     path = study.out / "sweeps" / f"{name}{tag}.toml"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(_dumps(data))
     import chuteviz
 
     res = chuteviz.sweep(chuteviz.load_sweep(path), study.out / "sweeps" / f"{name}{tag}",
-                         workers=study.workers, save_mcap=False)
+                         workers=study.workers)
     return [r for r in res.rows if r["status"] == "ok"]
 
 
@@ -149,7 +156,8 @@ def run(study) -> list[Row]:
         "canopy mass and inertia scale with D0³ and D0⁵ (canopy.mass_scaling = cubic, as the "
         "seed states). " + ("Both rise with the diameter." if corr > 0.8 else
                             "A bigger canopy reaches steady q higher, but its rates fall under "
-                            "0.1 deg/s lower down: the two are anti-correlated here."),
+                            "0.1 deg/s lower down: anti-correlated. With the mass held "
+                            "fixed they correlate (Modelling choices)."),
         img18, {"correlation": corr}))
     smaller_worse = a_hi[0, 0] > a_hi[-1, 0]
     rows.append(Row(
@@ -203,6 +211,35 @@ def run(study) -> list[Row]:
                           "measures the depth of a 1e-54 deg residual", img20,
         {"cg_fraction_median": cg[:, 0].tolist()}))
     return rows
+
+
+def choices(study) -> list[dict]:
+    """Canopy mass fixed at Table 1's 150 kg against scaled with D0^3 (Figs. 18-19)."""
+    key = "canopy.diameter_m"
+    out = []
+    for label, scaling in (("canopy.mass_scaling = cubic (sweep default, as the seed states)",
+                            "cubic"), ("canopy.mass_scaling = fixed (Table 1's 150 kg)",
+                                       "fixed")):
+        # the cubic sweep is the one run() made (its journal resumes at once)
+        rows = (_sweep(study, "canopy-diameter") if scaling == "cubic" else
+                _sweep(study, "canopy-diameter", {"canopy.mass_scaling": "fixed"},
+                       tag="-fixed-mass", seeds=[1]))
+        rows = [r for r in rows if r["params"].get("wind.turbulence.seed", 1) == 1]
+        cells = {}
+        for f in ("as-published", "consistent"):
+            x, q = _stat(rows, key, "steady_q_altitude_m", f)
+            _, st = _stat(rows, key, "settle_altitude_m", f)
+            _, on = _stat(rows, key, "onset_altitude_m", f)
+            corr = float(np.corrcoef(q[:, 0], st[:, 0])[0, 1]) if len(x) > 2 else math.nan
+            ok = np.isfinite(on[:, 0])
+            cells[f] = (f"settle {st[0, 0] / 1e3:.1f} → {st[-1, 0] / 1e3:.1f} km, steady q "
+                        f"{q[0, 0] / 1e3:.1f} → {q[-1, 0] / 1e3:.1f} km (correlation "
+                        f"{corr:+.2f}); onset " + (f"{on[ok, 0][0] / 1e3:.1f} → "
+                                                   f"{on[ok, 0][-1] / 1e3:.1f} km"
+                                                   if ok.any() else "none"))
+        out.append({"choice": label, "figures": f"18-19 (D0 {x[0]:g}-{x[-1]:g} m, seed 1)",
+                    "as-published": cells["as-published"], "consistent": cells["consistent"]})
+    return out
 
 
 if __name__ == "__main__":
