@@ -481,7 +481,13 @@ def preset_names() -> list[str]:
 def _read_toml(path: Path) -> dict:
     try:
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
+            raw = fh.read()
+        return tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as e:
+        what = " (it looks like an MCAP log; a case file is TOML text)" \
+            if raw.startswith(b"\x89MCAP") else ""
+        raise CaseError("(file)", f"not UTF-8 text: byte {e.start} cannot be decoded{what}",
+                        str(path)) from None
     except tomllib.TOMLDecodeError as e:
         raise CaseError("(file)", f"not valid TOML: {e}", str(path)) from None
     except OSError as e:

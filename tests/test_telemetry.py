@@ -311,7 +311,7 @@ def _foreign_log(path, schema_name, fields, topic="/chute/attitude"):
 @pytest.mark.cli
 @pytest.mark.parametrize("make,words", [
     (lambda p: p.write_text("time,altitude\n0,1000\n"), "not an MCAP file"),
-    (lambda p: p.write_bytes(b""), "not an MCAP file"),
+    (lambda p: p.write_bytes(b""), "the file is empty"),
     (lambda p: _foreign_log(p, "chuteviz.v3.Attitude", ["t_s", "pitch_deg"]),
      "uses schema 'chuteviz.v3.Attitude'; this chuteviz reads chuteviz.v2 and chuteviz.v1"),
     (lambda p: _foreign_log(p, "chuteviz.v2.Attitude", ["t_s", "pitch_deg"]),
@@ -331,7 +331,7 @@ def test_bad_files_give_one_line_and_exit_2(tmp_path, make, words):
     assert len(err) == 1 and words in err[0] and "Traceback" not in r.stderr
     # info describes any MCAP file (its channels and schemas); it refuses only non-MCAP ones
     r = cli("info", str(path))
-    if words == "not an MCAP file":
+    if words in ("not an MCAP file", "the file is empty"):
         assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
     else:
         assert r.returncode == 0, r.stderr

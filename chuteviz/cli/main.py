@@ -62,6 +62,8 @@ def cmd_view(args) -> int:
     result = replay(args.files, args.overlay, output=args.output, screenshot=args.screenshot,
                     connect=args.connect, serve_web=args.serve_web, overwrite=args.force,
                     at_time_s=args.at)
+    for w in result.warnings:
+        print(f"warning: {w}", file=sys.stderr)
     if result.message:
         print(result.message + ("; press Ctrl-C to stop" if args.serve_web else ""), flush=True)
     if args.serve_web:
@@ -95,9 +97,11 @@ def cmd_resonance(args) -> int:
         raise ChutevizError(f"--band: thresholds must be > 0 % (got "
                             f"{', '.join(f'{b:g}' for b in args.band)})")
     if Path(args.source).suffix.lower() == ".mcap":
-        from chuteviz.telemetry import read_mcap
+        from chuteviz.telemetry import damage_summary, read_mcap
 
         traj = read_mcap(args.source)
+        if damage_summary(traj):
+            print(f"warning: {damage_summary(traj)}", file=sys.stderr)
         if args.set or args.equations:
             raise ChutevizError("--set and --equations apply to cases, not to a recorded log")
     else:
@@ -198,7 +202,9 @@ def cmd_export(args) -> int:
 
     out = export(args.file, args.output, overwrite=args.force)
     log = info(args.file)
-    note = "" if log.complete else "  (the log is truncated: every complete chunk exported)"
+    note = ("" if log.complete else
+            f"  (the log is {'damaged' if log.damaged else 'truncated'}: every intact chunk "
+            f"exported; {log.problem})")
     print(f"wrote {out}{note}")
     return 0
 

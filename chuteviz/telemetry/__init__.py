@@ -1,8 +1,8 @@
-"""MCAP telemetry: the archive format of every chuteviz run (``chuteviz.v1``).
+"""MCAP telemetry: the archive format of every chuteviz run (``chuteviz.v2``).
 
 The contract is documented in docs/telemetry.md. The writer streams while the simulation
 integrates (:class:`McapWriter` is a sink for :func:`chuteviz.simulate`); the reader rebuilds
-the trajectory, tolerating files cut short.
+the trajectory, tolerating files cut short or damaged (every CRC is checked).
 
 >>> from chuteviz import telemetry
 >>> traj = telemetry.read_mcap("recordings/coning-20.mcap")       # doctest: +SKIP
@@ -11,8 +11,8 @@ the trajectory, tolerating files cut short.
 from chuteviz.telemetry.channels import CHANNELS, TF_TOPIC
 from chuteviz.telemetry.export import export
 from chuteviz.telemetry.info import LogInfo, info
-from chuteviz.telemetry.reader import Log, McapError, read_log, read_mcap
+from chuteviz.telemetry.reader import Log, McapError, damage_summary, read_log, read_mcap
 from chuteviz.telemetry.writer import McapWriter, write_mcap
 
-__all__ = ["CHANNELS", "TF_TOPIC", "Log", "LogInfo", "McapError", "McapWriter", "export", "info",
-           "read_log", "read_mcap", "write_mcap"]
+__all__ = ["CHANNELS", "TF_TOPIC", "Log", "LogInfo", "McapError", "McapWriter",
+           "damage_summary", "export", "info", "read_log", "read_mcap", "write_mcap"]

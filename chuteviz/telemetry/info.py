@@ -26,6 +26,7 @@ class LogInfo:
     path: str
     size_bytes: int
     complete: bool
+    damaged: bool
     problem: str
     library: str
     schema_package: str
@@ -44,7 +45,8 @@ class LogInfo:
     attachments: tuple[str, ...]
 
     def format(self) -> str:
-        status = "complete" if self.complete else f"TRUNCATED: {self.problem}"
+        status = ("complete" if self.complete else
+                  f"DAMAGED: {self.problem}" if self.damaged else f"TRUNCATED: {self.problem}")
         lines = [
             f"{self.path}  ({self.size_bytes / 1e6:.2f} MB, {status})",
             f"  written by   {self.library or 'unknown'}  (schema {self.schema_package or '?'})",
@@ -79,16 +81,17 @@ def info(path: str | Path) -> LogInfo:
         try:
             case = tomllib.loads(meta["case"]["toml"])
             name, desc = case.get("name", ""), case.get("description", "")
-        except (tomllib.TOMLDecodeError, KeyError):
+        except (tomllib.TOMLDecodeError, KeyError, ValueError):
             name = "(unreadable case metadata)"
     times = s.msg_time
     duration = float(times.max() - times.min()) / 1e9 if len(times) else 0.0
     return LogInfo(
-        path=s.path, size_bytes=s.size, complete=s.complete, problem=s.problem,
+        path=s.path, size_bytes=s.size, complete=s.complete, damaged=s.damaged,
+        problem=s.problem,
         library=s.library, schema_package=cv.get("schema", ""),
         chuteviz_version=cv.get("version", ""), case_name=name, case_description=desc,
         equations=cv.get("equations", ""), epoch_utc=cv.get("epoch_utc", ""),
-        termination=meta.get("run", {}).get("termination", "") if s.complete else "",
+        termination=meta.get("run", {}).get("termination", "") if s.ended else "",
         duration_s=duration, chunks=s.chunks, damaged_chunks=s.bad_chunks,
         compression=tuple(sorted(s.compression)), channels=tuple(chans),
         metadata=tuple(meta), attachments=tuple(s.attachments))

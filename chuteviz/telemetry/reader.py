@@ -53,14 +53,35 @@ class Scan:
     chunks: int = 0
     bad_chunks: int = 0
     compression: set[str] = field(default_factory=set)
-    complete: bool = False
-    problem: str = ""
+    ended: bool = False        # the footer and the closing magic bytes are there
+    problems: list[str] = field(default_factory=list)
+    damaged: bool = False      # a CRC, a record or a count does not match (not a clean cut)
+    #: what a CRC-checked summary says the file holds: chunks, messages per channel id
+    expected_chunks: int = -1
+    expected_messages: dict[int, int] = field(default_factory=dict)
+    data_crc_ok: bool | None = None   # None: the file carries no data-section CRC
+    unknown_compression: set[str] = field(default_factory=set)
+    data_crc_explained: bool = False
     # decompressed message data of all chunks, one buffer, and its message table
     data: np.ndarray = field(default=None, repr=False)
     msg_channel: np.ndarray = field(default=None, repr=False)
     msg_time: np.ndarray = field(default=None, repr=False)
     msg_offset: np.ndarray = field(default=None, repr=False)
     msg_length: np.ndarray = field(default=None, repr=False)
+
+    @property
+    def complete(self) -> bool:
+        """The file ended properly and nothing in it is damaged."""
+        return self.ended and not self.damaged and not self.problems
+
+    @property
+    def problem(self) -> str:
+        return "; ".join(self.problems)
+
+    def report(self, text: str, damage: bool = True) -> None:
+        if text not in self.problems:
+            self.problems.append(text)
+        self.damaged = self.damaged or damage
 
 
 def _u(fmt, buf, p):
@@ -84,6 +105,9 @@ def _string_map(buf, p):
     return out, end
 
 
+_COMPRESSIONS = ("", "lz4", "zstd")
+
+
 def _decompress(kind: str, data: bytes, size: int) -> bytes:
     if kind == "":
         return data
@@ -95,7 +119,7 @@ def _decompress(kind: str, data: bytes, size: int) -> bytes:
         import lz4.frame
 
         return lz4.frame.decompress(data)
-    raise McapError(f"unsupported chunk compression '{kind}'")
+    raise McapError(f"unsupported chunk compression {kind[:20]!r}")
 
 
 def _schema_or_channel(buf, p, op, scan: Scan):
@@ -131,16 +155,18 @@ def _on_chunk(buf, body, length, at, out, parts):
     kind, q = _string(buf, body + 28)
     (clen,) = _u("<Q", buf, q)
     data = bytes(buf[q + 8:q + 8 + clen])
+    if kind not in _COMPRESSIONS:
+        out.unknown_compression.add(kind[:20])
     try:
         records = _decompress(kind, data, usize)
         ok = len(records) == usize and (crc == 0 or zlib.crc32(records) == crc)
-    except McapError:
-        raise
     except Exception:
         ok = False
     if not ok:
         out.bad_chunks += 1
-        out.problem = f"a chunk at byte {at} is damaged (CRC or size mismatch)"
+        out.report(f"the chunk at byte {at} is damaged (CRC or size mismatch); its "
+                   f"{(end - start) / 1e9:.2f} s of data are skipped" if end >= start else
+                   f"the chunk at byte {at} is damaged (CRC or size mismatch) and skipped")
         return
     out.chunks += 1
     out.compression.add(kind or "none")
@@ -161,7 +187,10 @@ def _on_chunk(buf, body, length, at, out, parts):
 
 
 def _on_message(buf, body, length, at, out, parts):
-    """A message outside any chunk."""
+    """A message outside any chunk (chuteviz itself never writes one: in its own logs such a
+    record is damage)."""
+    if out.library.startswith("chuteviz"):
+        raise _Damaged("a message record outside any chunk, which chuteviz never writes")
     cid, _seq, lt_ = _u("<HIQ", buf, body)
     parts.append((np.frombuffer(buf.obj, dtype=np.uint8), np.array([cid]),
                   np.array([lt_], np.uint64), np.array([body + 22]), np.array([length - 22])))
@@ -177,7 +206,13 @@ def _on_attachment(buf, body, length, at, out, parts):
     name, q = _string(buf, body + 16)  # after log and create time
     _media, q = _string(buf, q)
     (dlen,) = _u("<Q", buf, q)
-    out.attachments[name] = bytes(buf[q + 8:q + 8 + dlen])
+    data = bytes(buf[q + 8:q + 8 + dlen])
+    (crc,) = _u("<I", buf, q + 8 + dlen)
+    if crc and zlib.crc32(buf[body:q + 8 + dlen]) != crc:
+        out.report(f"the attachment '{name}' (at byte {at}) is damaged (CRC mismatch) and "
+                   "ignored")
+        return
+    out.attachments[name] = data
 
 
 _HANDLERS = {Opcode.HEADER: _on_header, Opcode.SCHEMA: _on_schema_or_channel,
@@ -186,8 +221,152 @@ _HANDLERS = {Opcode.HEADER: _on_header, Opcode.SCHEMA: _on_schema_or_channel,
              Opcode.ATTACHMENT: _on_attachment}
 
 
+#: Record types a chuteviz log holds in its data section; anything else there is damage.
+_DATA_OPS = {Opcode.HEADER, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE, Opcode.CHUNK,
+             Opcode.MESSAGE_INDEX, Opcode.METADATA, Opcode.ATTACHMENT, Opcode.DATA_END,
+             Opcode.FOOTER}
+_FOOTER_SIZE = 1 + 8 + 20
+
+
+class _Damaged(Exception):
+    """A record that does not parse: the scan resynchronises past it."""
+
+
+def _footer(raw: bytes):
+    """(footer offset, summary start, summary-offset start, summary CRC) from the end of the
+    file, or None if the file does not end with a footer and the magic bytes."""
+    n = len(raw)
+    if n < 8 + _FOOTER_SIZE + 8 or raw[-8:] != MAGIC:
+        return None
+    at = n - 8 - _FOOTER_SIZE
+    op, length, ss, sos, crc = struct.unpack_from("<BQQQI", raw, at)
+    if op != Opcode.FOOTER or length != 20 or not 8 <= ss <= at or not ss <= sos <= at:
+        return None
+    return at, ss, sos, crc
+
+
+def _summary(raw: bytes, foot, out: Scan) -> dict | None:
+    """The summary section's chunk index and statistics, if its CRC matches (or it has none);
+    None if it is absent or damaged."""
+    at, ss, sos, crc = foot
+    if crc and zlib.crc32(raw[at:at + 25], zlib.crc32(raw[ss:at])) != crc:
+        out.report("the summary section is damaged (CRC mismatch); the data were read "
+                   "without it")
+        return None
+    chunks, stats, meta, atts = [], None, [], []
+    p = ss
+    try:
+        while p < sos:
+            op, length = _u("<BQ", raw, p)
+            body = p + 9
+            if op in (Opcode.SCHEMA, Opcode.CHANNEL):
+                # CRC-checked copies: they take precedence over the data section's
+                _schema_or_channel(raw, body, op, out)
+            elif op == Opcode.CHUNK_INDEX:
+                start, end, offset, clen = _u("<QQQQ", raw, body)
+                chunks.append((int(offset), int(clen), int(start), int(end)))
+            elif op in (Opcode.METADATA_INDEX, Opcode.ATTACHMENT_INDEX):
+                (offset,) = _u("<Q", raw, body)
+                (meta if op == Opcode.METADATA_INDEX else atts).append(int(offset))
+            elif op == Opcode.STATISTICS:
+                (count, _ns, _nc, _na, _nm, nchunks, _t0, _t1, mlen) = _u("<QHIIIIQQI", raw, body)
+                per = {}
+                q = body + 46
+                for _ in range(mlen // 10):
+                    cid, k = _u("<HQ", raw, q)
+                    per[cid] = k
+                    q += 10
+                stats = (int(nchunks), per)
+            p = body + length
+    except (struct.error, UnicodeDecodeError, ValueError):
+        out.report("the summary section does not parse; the data were read without it")
+        out.schemas.clear()
+        out.channels.clear()
+        return None
+    return {"chunks": sorted(chunks), "stats": stats, "data_end": ss - 13,
+            "metadata": sorted(meta), "attachments": sorted(atts)}
+
+
+def _next_chunk(raw: bytes, after: int, limit: int, tried: set) -> int | None:
+    """The offset of the next record after ``after`` that parses as a chunk whose CRC
+    matches (the resynchronisation of a file whose summary cannot be used)."""
+    q = after
+    while True:
+        q = raw.find(bytes([Opcode.CHUNK]), q + 1, limit)
+        if q < 0:
+            return None
+        if q in tried or q + 9 + 40 > limit:
+            continue
+        length, start, end, usize, crc, klen = struct.unpack_from("<QQQQII", raw, q + 1)
+        if klen > 8 or q + 9 + length > limit or start > end:
+            continue
+        (clen,) = struct.unpack_from("<Q", raw, q + 9 + 32 + klen)
+        if 40 + klen + clen != length:
+            continue
+        kind = raw[q + 9 + 32:q + 9 + 32 + klen].decode("ascii", "replace")
+        try:
+            data = _decompress(kind, raw[q + 9 + 40 + klen:q + 9 + 40 + klen + clen], usize)
+        except Exception:
+            continue
+        if len(data) == usize and zlib.crc32(data) == crc:
+            return q
+
+
+def _read_records(raw: bytes, buf, out: Scan, parts: list, limit: int, resync) -> tuple:
+    """Walk the data section record by record; on a damaged record, report it and jump to
+    ``resync(offset)``. Returns (offsets of the chunks read, DataEnd offset or -1)."""
+    seen, data_end = set(), -1
+    p, n = 8, len(raw)
+    while p < limit:
+        if p + 9 > n:
+            out.report("the file ends before the footer", damage=False)
+            break
+        op, length = _u("<BQ", buf, p)
+        body = p + 9
+        if body + length > n and limit == n:
+            out.report(f"the last record (at byte {p}) is cut short", damage=False)
+            break
+        try:
+            if body + length > limit:
+                raise _Damaged("its length runs past the data section")
+            if op not in _DATA_OPS:
+                raise _Damaged(f"unknown record type 0x{op:02x}")
+            if op == Opcode.FOOTER:
+                out.ended = raw[body + length:body + length + 8] == MAGIC
+                if not out.ended:
+                    out.report("the footer is not followed by the closing magic bytes")
+                break
+            if op == Opcode.DATA_END:
+                data_end = p
+                break
+            handler = _HANDLERS.get(op)
+            if handler is not None:
+                if op == Opcode.CHUNK:
+                    seen.add(p)
+                handler(buf, body, length, p, out, parts)
+        except (_Damaged, struct.error, ValueError, KeyError, IndexError, OverflowError,
+                UnicodeDecodeError, MemoryError) as e:
+            why = str(e) if isinstance(e, _Damaged) else "it does not parse"
+            out.report(f"a damaged record at byte {p} ({why})")
+            nxt = resync(p)
+            if nxt is None:
+                break
+            p = nxt
+            continue
+        p = body + length
+    return seen, data_end
+
+
 def scan(path: str | Path) -> Scan:
-    """Parse a file's records, tolerating truncation. Raises McapError if it is not MCAP."""
+    """Parse a file's records, tolerating truncation and damage. Raises McapError if it is
+    not MCAP.
+
+    Every CRC the format has is checked: each chunk's, each attachment's, the data
+    section's (DataEnd) and the summary's (Footer). A damaged record is reported and skipped:
+    the scan resumes at the next chunk the summary's chunk index names, or, if the summary
+    is itself damaged, at the next record that parses as a chunk with a matching CRC. The
+    chunks found are cross-checked against the chunk index and the statistics.
+    """
     p_ = Path(path)
     try:
         raw = p_.read_bytes()
@@ -195,34 +374,154 @@ def scan(path: str | Path) -> Scan:
         raise McapError(f"{p_}: cannot read: {e.strerror}") from None
     buf = memoryview(raw)
     out = Scan(str(p_), len(raw))
+    if len(raw) == 0:
+        raise McapError(f"{p_}: the file is empty (0 bytes): the run was killed before it "
+                        "wrote anything")
     if len(raw) < 8 or raw[:8] != MAGIC:
+        if MAGIC.startswith(raw[:8]):
+            raise McapError(f"{p_}: the file is cut short inside its first 8 bytes")
         raise McapError(f"{p_}: not an MCAP file (it does not start with the MCAP magic bytes)")
-    parts = []
-    p = 8
-    n = len(raw)
-    while True:
-        if p + 9 > n:
-            out.problem = "the file ends before the footer"
-            break
-        op, length = _u("<BQ", buf, p)
-        body = p + 9
-        if body + length > n:
-            out.problem = f"the last record (at byte {p}) is cut short"
-            break
-        if op == Opcode.FOOTER:
-            out.complete = raw[body + length:body + length + 8] == MAGIC and not out.bad_chunks
-            if not out.complete and not out.problem:
-                out.problem = "the footer is not followed by the closing magic bytes"
-            break
-        handler = _HANDLERS.get(op)
-        if handler is not None:
-            handler(buf, body, length, p, out, parts)
-        p = body + length
-    return _with_messages(out, parts)
+    foot = _footer(raw)
+    summary = _summary(raw, foot, out) if foot else None
+    parts: list = []
+    if summary is not None:
+        data_end = _read_indexed(raw, buf, out, parts, summary)
+    else:
+        tried: set[int] = set()
+
+        def resync(at: int) -> int | None:
+            nxt = _next_chunk(raw, at, len(raw), tried)
+            if nxt is not None:
+                tried.add(nxt)
+            return nxt
+
+        _, data_end = _read_records(raw, buf, out, parts, len(raw), resync)
+    out.ended = out.ended or foot is not None
+    if out.unknown_compression and not out.chunks:
+        raise McapError(f"{p_}: unsupported chunk compression "
+                        f"{', '.join(map(repr, sorted(out.unknown_compression)))}: this "
+                        "chuteviz reads lz4, zstd and uncompressed chunks")
+    _check_data_crc(raw, out, data_end)
+    meta_case = out.metadata.get("case", {}).get("toml")
+    copy = out.attachments.get("case.toml")
+    if meta_case is not None and copy is not None and meta_case.encode() != copy:
+        out.report("the case metadata differs from its CRC-checked copy (case.toml): the "
+                   "metadata is damaged, and the copy is used")
+    out = _with_messages(out, parts)
+    for cid, k in out.expected_messages.items():
+        got = int(np.sum(out.msg_channel == cid))
+        if got != k and cid in out.channels:
+            out.report(f"{out.channels[cid].topic}: {got} of the {k} messages the statistics "
+                       "count were read")
+    return out
 
 
+def _check_data_crc(raw: bytes, out: Scan, data_end: int) -> None:
+    """The DataEnd record's CRC of every byte before it. It is what covers the records that
+    carry no CRC of their own: header, schemas, channels, metadata, message indexes."""
+    if data_end < 0 or data_end + 13 > len(raw):
+        return
+    (crc,) = struct.unpack_from("<I", raw, data_end + 9)
+    if crc == 0:
+        return  # not recorded (older chuteviz, other writers)
+    out.data_crc_ok = zlib.crc32(raw[:data_end]) == crc
+    # a damaged chunk or attachment already found accounts for the mismatch (one fault);
+    # otherwise it is in a record that has no CRC of its own, metadata included
+    out.data_crc_explained = out.damaged
+    if not out.data_crc_ok:
+        out.report("the data section's CRC does not match: a record is damaged"
+                   + ("" if out.damaged else " that has no CRC of its own (header, schema, "
+                      "channel, metadata or message index)"))
+
+
+def _read_indexed(raw, buf, out: Scan, parts: list, summary: dict) -> int:
+    """Read a file whose summary is intact by its indexes: the header at byte 8, every
+    chunk, metadata and attachment record at the offset the summary gives (schemas and
+    channels came from the summary itself). A damaged record then costs only itself, and no
+    record is ever parsed from a misaligned offset. Returns the DataEnd offset (or -1)."""
+    jobs = ([(Opcode.HEADER, 8, None)] + [(Opcode.METADATA, o, None) for o in summary["metadata"]]
+            + [(Opcode.ATTACHMENT, o, None) for o in summary["attachments"]]
+            + [(Opcode.CHUNK, o, (clen, start, end))
+               for o, clen, start, end in summary["chunks"]])
+    for op, offset, chunk in jobs:
+        try:
+            found, length = _u("<BQ", raw, offset)
+            if chunk is not None and chunk[0]:
+                length = chunk[0] - 9      # the index's length, in case the record's is hit
+            if offset + 9 + length > summary["data_end"]:
+                raise _Damaged("its length runs past the data section")
+            _HANDLERS[op](buf, offset + 9, length, offset, out, parts)
+            if found != op:
+                out.report(f"the record type byte at {offset} is damaged (0x{found:02x}); the "
+                           "record was read as the summary's index says")
+        except (_Damaged, struct.error, ValueError, KeyError, IndexError, OverflowError,
+                UnicodeDecodeError, MemoryError) as e:
+            why = str(e) if isinstance(e, _Damaged) else "it does not parse"
+            if chunk is not None:
+                out.bad_chunks += 1
+                out.report(f"the chunk at byte {offset} ({(chunk[2] - chunk[1]) / 1e9:.2f} s "
+                           f"of data) could not be read ({why})")
+            else:
+                out.report(f"a damaged record at byte {offset} ({why})")
+    stats = summary["stats"]
+    if stats is not None:
+        out.expected_chunks, out.expected_messages = stats
+        if out.chunks + out.bad_chunks != stats[0]:
+            out.report(f"the summary's statistics count {stats[0]} chunks and its index "
+                       f"{out.chunks + out.bad_chunks}")
+    data_end = summary["data_end"]
+    if raw[data_end] != Opcode.DATA_END or _u("<Q", raw, data_end + 1)[0] != 4:
+        out.report(f"the DataEnd record (at byte {data_end}) is damaged")
+        return -1
+    return data_end
+
+
+def _check_data_crc(raw: bytes, out: Scan, data_end: int) -> None:
+    """The DataEnd record's CRC of every byte before it. It is what covers the records that
+    carry no CRC of their own: header, schemas, channels, metadata, message indexes."""
+    if data_end < 0 or data_end + 13 > len(raw):
+        return
+    (crc,) = struct.unpack_from("<I", raw, data_end + 9)
+    if crc == 0:
+        return  # not recorded (older chuteviz, other writers)
+    out.data_crc_ok = zlib.crc32(raw[:data_end]) == crc
+    # a damaged chunk or attachment already found accounts for the mismatch (one fault);
+    # otherwise it is in a record that has no CRC of its own, metadata included
+    out.data_crc_explained = out.damaged
+    if not out.data_crc_ok:
+        out.report("the data section's CRC does not match: a record is damaged"
+                   + ("" if out.damaged else " that has no CRC of its own (header, schema, "
+                      "channel, metadata or message index)"))
+
+
+def _read_missed_chunks(raw, buf, out: Scan, parts: list, summary: dict, seen: set) -> None:
+    """Chunks the index names that the record walk did not reach (a damaged record before
+    them), read at their indexed offsets; and the chunk and message counts checked."""
+    for offset, clen, start, end in summary["chunks"]:
+        if offset in seen:
+            continue
+        try:
+            op, length = _u("<BQ", raw, offset)
+            if length != clen - 9 and clen:
+                length = clen - 9
+            before = out.chunks
+            _on_chunk(buf, offset + 9, length, offset, out, parts)
+            if out.chunks > before:
+                out.report(f"the chunk at byte {offset} was recovered through the chunk index "
+                           "(a record before it is damaged)")
+        except (struct.error, ValueError, OverflowError, IndexError):
+            out.bad_chunks += 1
+            out.report(f"the chunk at byte {offset} ({(end - start) / 1e9:.2f} s of data) "
+                       "could not be read")
+    stats = summary["stats"]
+    if stats is not None:
+        out.expected_chunks, out.expected_messages = stats
+        if out.chunks != stats[0]:
+            out.report(f"{out.chunks} of the {stats[0]} chunks the summary lists were read")
 def _with_messages(out: Scan, parts: list) -> Scan:
-    """The scan with every message part joined into one buffer and one message table."""
+    """The scan with every message part joined into one buffer and one message table, in
+    time order (a chunk recovered through the index is read after the ones that follow it)."""
+    parts = sorted(parts, key=lambda part: int(part[2][0]) if len(part[2]) else 0)
     bases = np.cumsum([0] + [len(part[0]) for part in parts])
     out.data = np.concatenate([part[0] for part in parts]) if parts else np.zeros(0, np.uint8)
     out.msg_channel = np.concatenate([part[1] for part in parts] or [np.zeros(0, np.int64)])
@@ -274,6 +573,8 @@ def _check_schema(scan_: Scan, chan: _Chan) -> dict[str, tuple[int, int]]:
         raise McapError(f"{scan_.path}: {chan.topic} has schema '{schema[0]}', expected "
                         f"'{expected.schema_name}'")
     wire = _message_fields(schema, scan_.path)
+    if package == chm.PACKAGE:
+        wire = _known_or_damaged(scan_, chan, schema, wire)
     double = 1  # FieldDescriptorProto.TYPE_DOUBLE
     fields = {}
     for name in ["t_s"] + [f.name for f in expected.fields]:
@@ -285,6 +586,28 @@ def _check_schema(scan_: Scan, chan: _Chan) -> dict[str, tuple[int, int]]:
                             f"field '{on_wire}'; the file does not follow {package}")
         fields[name] = wire[on_wire]
     return fields
+
+
+def _known_or_damaged(scan_: Scan, chan: _Chan, schema, wire: dict) -> dict:
+    """The embedded schema's fields, or chuteviz's own when a chuteviz-written (or
+    CRC-failed) file embeds a schema that differs from the known one: that is damage, and
+    decoding by a damaged schema would give wrong values. A foreign writer's own encoding of
+    the same messages is decoded by its field names."""
+    try:
+        known = _message_fields((schema[0], "protobuf", chm.custom_schema_bytes()),
+                                scan_.path)
+    except McapError:
+        return wire
+    if wire == known:
+        return wire
+    if scan_.library.startswith("chuteviz") or scan_.data_crc_ok is False:
+        names = sorted(repr(k) for k in set(known) ^ set(wire)
+                       | {k for k in known if known.get(k) != wire.get(k)})
+        scan_.report(f"the embedded schema of {chan.topic} differs from {chm.PACKAGE} "
+                     f"(field {names[0][:40] if names else '?'}); it was decoded with the "
+                     "known schema")
+        return known
+    return wire
 
 
 # ------------------------------------------------------------------------------------------
@@ -365,8 +688,12 @@ def read_log(path: str | Path) -> Log:
         if chan.encoding != "protobuf":
             raise McapError(f"{s.path}: {chan.topic} is encoded as '{chan.encoding}', "
                             "not protobuf")
-        topics[chan.topic] = (_decode_tf(s, chan) if chan.topic == chm.TF_TOPIC
-                              else _decode_custom(s, chan))
+        try:
+            topics[chan.topic] = (_decode_tf(s, chan) if chan.topic == chm.TF_TOPIC
+                                  else _decode_custom(s, chan))
+        except (struct.error, ValueError, IndexError, KeyError) as e:
+            raise McapError(f"{s.path}: {chan.topic} does not decode ({e}); the file is "
+                            "damaged") from None
     if not any(t in topics for t in (c.topic for c in chm.CHANNELS)):
         found = ", ".join(sorted(c.topic for c in s.channels.values())) or "none"
         raise McapError(f"{s.path}: no chuteviz telemetry in this file (topics: {found})")
@@ -382,12 +709,83 @@ def _common_samples(log: Log) -> int:
     return min(n)
 
 
+def damage_summary(traj: Trajectory) -> str:
+    """One line on what is wrong with the log a trajectory was read from; "" if nothing is
+    (or it was not read from a log)."""
+    m = traj.metadata.get("mcap") if traj.metadata else None
+    if not m or m.get("complete", True):
+        return ""
+    kind = "DAMAGED" if m.get("damaged") else "TRUNCATED"
+    lost = f", about {m['samples_lost']} samples missing" if m.get("samples_lost") else ""
+    problems = m.get("problems") or [m.get("problem", "")]
+    more = f" (and {len(problems) - 1} more problems; chuteviz info lists them)" \
+        if len(problems) > 1 else ""
+    return f"{m['path']}: {kind}{lost}: {problems[0]}{more}"
+
+
+def _stored_case(s: Scan):
+    """The case the log was written from: the CRC-checked ``case.toml`` attachment when it
+    is there (and the metadata copy checked against it), else the metadata, unless the data
+    section's CRC says the metadata may be damaged."""
+    import tomllib
+
+    meta_toml = s.metadata.get("case", {}).get("toml")
+    att = s.attachments.get("case.toml")
+    text = att.decode("utf-8", "replace") if att is not None else meta_toml
+    if text is None:
+        raise McapError(f"{s.path}: no case metadata; not written by chuteviz, or damaged")
+    if att is None and s.data_crc_ok is False and not s.data_crc_explained:
+        raise McapError(f"{s.path}: the stored case cannot be trusted: the data section's CRC "
+                        "fails and its CRC-checked copy (case.toml) is missing")
+    try:
+        return case_from_dict(tomllib.loads(text))
+    except (ChutevizError, tomllib.TOMLDecodeError, ValueError) as e:
+        raise McapError(f"{s.path}: the stored case does not load ({e}); the file is "
+                        "damaged") from None
+
+
+def _solver_stats(s: Scan) -> SolverStats | None:
+    run, sv = s.metadata.get("run", {}), s.metadata.get("solver", {})
+    if not run.get("steps"):
+        return None
+    try:
+        return SolverStats(int(run["steps"]), int(run["rejected_steps"]),
+                           int(run["rhs_evaluations"]), float(run["wall_time_s"]), 0.0,
+                           float(sv.get("rtol", "nan")), float(sv.get("atol", "nan")),
+                           float(sv.get("max_step_s", "nan")))
+    except (KeyError, ValueError):
+        s.report("the run metadata (solver statistics) is damaged; it is left out")
+        return None
+
+
+def _gaps(s: Scan, t: np.ndarray) -> int:
+    """Samples missing inside the record (a skipped chunk leaves a gap in t_s): reported, and
+    their number returned."""
+    if len(t) < 3:
+        return 0
+    dt = np.diff(t)
+    step = float(np.median(dt))
+    if not step > 0:
+        return 0
+    holes = np.flatnonzero(dt > 1.5 * step)
+    lost = int(np.sum(np.round(dt[holes] / step) - 1))
+    for i in holes[:3]:
+        s.report(f"t_s jumps by {dt[i]:.2f} s at t = {t[i]:.2f} s "
+                 f"(about {int(round(dt[i] / step)) - 1} samples missing)")
+    if len(holes) > 3:
+        s.report(f"... and {len(holes) - 3} more gaps in t_s")
+    return lost
+
+
 def read_mcap(path: str | Path) -> Trajectory:
     """Rebuild the :class:`~chuteviz.trajectory.Trajectory` a log was written from.
 
     A complete log gives back every column to within 1e-12 relative (degrees on the wire
     become radians again). A truncated one gives every complete chunk, with
-    ``termination = "truncated"`` and ``metadata["mcap"]["complete"] = False``.
+    ``termination = "truncated"`` and ``metadata["mcap"]["complete"] = False``. A damaged
+    one gives every chunk whose CRC matches; ``metadata["mcap"]`` then says ``damaged``,
+    lists the ``problems`` and counts the ``samples_lost`` (gaps in t_s). The case comes from
+    the CRC-checked ``case.toml`` attachment.
 
     Raises
     ------
@@ -426,29 +824,19 @@ def read_mcap(path: str | Path) -> Trajectory:
     ordered = OwnedColumns((c, cols[c]) for c in COLUMNS)
 
     meta = s.metadata
-    case_toml = meta.get("case", {}).get("toml")
-    if case_toml is None:
-        raise McapError(f"{s.path}: no case metadata; not written by chuteviz")
-    import tomllib
-
-    try:
-        case = case_from_dict(tomllib.loads(case_toml))
-    except ChutevizError as e:
-        raise McapError(f"{s.path}: the stored case does not load: {e}") from None
+    case = _stored_case(s)
     run = meta.get("run", {})
-    termination = run.get("termination", "") if s.complete else "truncated"
-    solver = None
-    if run.get("steps"):
-        sv = meta.get("solver", {})
-        solver = SolverStats(int(run["steps"]), int(run["rejected_steps"]),
-                             int(run["rhs_evaluations"]), float(run["wall_time_s"]), 0.0,
-                             float(sv.get("rtol", "nan")), float(sv.get("atol", "nan")),
-                             float(sv.get("max_step_s", "nan")))
+    termination = run.get("termination", "") if s.ended and run else "truncated"
+    solver = _solver_stats(s)
+    lost = _gaps(s, cols["time_s"])
     info: dict[str, Any] = {
         "chuteviz_version": meta.get("chuteviz", {}).get("version", ""),
         "equations": meta.get("chuteviz", {}).get("equations", case.equations),
         "random_seed": meta.get("chuteviz", {}).get("random_seed", ""),
         "mcap": {"path": s.path, "complete": s.complete, "problem": s.problem,
-                 "chunks": s.chunks, "damaged_chunks": s.bad_chunks},
+                 "problems": list(s.problems), "damaged": s.damaged, "chunks": s.chunks,
+                 "damaged_chunks": s.bad_chunks, "samples_lost": lost},
     }
+    if info["equations"] not in ("consistent", "as-published"):
+        info["equations"] = case.equations
     return Trajectory(ordered, case, info["equations"], termination, solver, info)

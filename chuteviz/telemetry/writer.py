@@ -139,6 +139,9 @@ class McapWriter:
         self._index = np.empty((len(self._layout.all_ids), 0, 2), dtype=np.uint64)
         self._idx = np.empty(0, dtype=np.uint8)
         self._n_messages = 0
+        # running CRC-32s (MCAP spec): of every byte before the DataEnd record, then of the
+        # summary section and the footer's fields before its own CRC
+        self._crc = 0
         self._t_first = None
         self._t_last = 0
         self.encode_seconds = 0.0
@@ -147,6 +150,7 @@ class McapWriter:
     # -- low-level output ----------------------------------------------------------------
     def _write(self, data: bytes) -> int:
         offset = self._pos
+        self._crc = zlib.crc32(data, self._crc)
         self._file.write(data)
         self._pos += len(data)
         return offset
@@ -289,7 +293,8 @@ class McapWriter:
     def finish(self, run: Mapping[str, Any]) -> None:
         """The ``run`` metadata (how it ended), the summary section and the footer."""
         self._metadata("run", run)
-        self._write(_record(Opcode.DATA_END, struct.pack("<I", 0)))  # no data-section CRC
+        data_crc = self._crc
+        self._write(_record(Opcode.DATA_END, struct.pack("<I", data_crc)))
         self._write_summary()
         self._file.close()
         self._file = None
@@ -319,6 +324,7 @@ class McapWriter:
 
     def _write_summary(self) -> None:
         summary_start = self._pos
+        self._crc = 0
         groups: list[tuple[int, int, int]] = []
 
         def group(opcode, records):
@@ -350,8 +356,8 @@ class McapWriter:
         summary_offset_start = self._pos
         self._write(b"".join(_record(Opcode.SUMMARY_OFFSET, struct.pack("<BQQ", op, start, length))
                              for op, start, length in groups))
-        self._write(_record(Opcode.FOOTER, struct.pack("<QQI", summary_start,
-                                                       summary_offset_start, 0)))
+        head = struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, summary_offset_start)
+        self._write(head + struct.pack("<I", zlib.crc32(head, self._crc)))
         self._write(MAGIC)
 
 

@@ -169,6 +169,7 @@ class ReplayResult:
     url: str | None = None
     message: str = ""
     stream: rr.RecordingStream | None = None
+    warnings: tuple[str, ...] = ()   # one line per damaged or truncated input log
 
     def close(self) -> None:
         """Stop serving (a no-op for the other kinds of replay)."""
@@ -197,7 +198,9 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
     trajs = [t for t in trajs if t is not None] + (load_runs(paths) if paths else [])
     recons = [load_reconstruction(p) for p in overlays]
     sc = scene(trajs, recons)
-    result = ReplayResult()
+    from chuteviz.telemetry import damage_summary
+
+    result = ReplayResult(warnings=tuple(w for w in map(damage_summary, trajs) if w))
     if output is not None and Path(output).exists() and not overwrite:
         raise OutputExistsError(output)
     if screenshot is not None and Path(screenshot).exists() and not overwrite:
