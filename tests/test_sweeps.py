@@ -473,3 +473,80 @@ def test_each_case_meets_its_own_turbulence(tmp_path):
     again = chuteviz.simulate(load_case("baseline", {
         **a["params"], "resonance.seed": a["seed"], "wind.turbulence.seed": a["seed"]}))
     assert case_metrics(again)["max_alpha_10_0km_deg"] == a["metrics"]["max_alpha_10_0km_deg"]
+
+
+# ------------------------------------------------------------------------------------------
+# faults (issue 13, part 5)
+
+_SMALL = ('name = "small"\nbase = "baseline"\n[set]\n"initial.altitude_m" = 2000.0\n'
+          '"initial.velocity_m_s" = [0.0, 0.0, 7.0]\n[grid]\n'
+          '"payload.mass_kg" = [1000.0, 1300.0, 1600.0, 1900.0, 2200.0]\n')
+
+
+def _crashy_case(job):
+    """run_case, except that the 1300 kg case kills its process (a native crash, as the
+    1e14 Hz kernel bug did)."""
+    import os
+    import signal
+
+    from chuteviz.studies.run import Job, run_case  # noqa: F401 - the real one, by name
+
+    if job.task.overrides.get("payload.mass_kg") == 1300.0:
+        os.kill(os.getpid(), signal.SIGKILL)   # dies abruptly, as a segfault would
+    return _REAL_RUN_CASE(job)
+
+
+from chuteviz.studies.run import run_case as _REAL_RUN_CASE  # noqa: E402
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="forked workers inherit the patched case")
+def test_a_case_that_kills_its_worker_is_retried_then_journalled_as_crashed(tmp_path,
+                                                                          monkeypatch):
+    from chuteviz.studies import run as sweep_run
+
+    monkeypatch.setattr(sweep_run, "run_case", _crashy_case)
+    spec = load_sweep(_write(tmp_path, _SMALL))
+    res = run_sweep(spec, tmp_path / "out", workers=2)
+    status = {r["params"]["payload.mass_kg"]: r["status"] for r in res.rows}
+    assert status == {1000.0: "ok", 1300.0: "crashed", 1600.0: "ok", 1900.0: "ok",
+                      2200.0: "ok"}
+    assert "died" in next(r["error"] for r in res.rows if r["status"] == "crashed")
+    # the crash is journalled: resuming does not run it (or anything) again
+    again = run_sweep(spec, tmp_path / "out", workers=2)
+    assert again.ran == 0 and len(again.rows) == 5
+
+
+@pytest.mark.cli
+@pytest.mark.skipif(sys.platform != "linux", reason="PR_SET_PDEATHSIG is Linux's")
+def test_killing_the_parent_takes_its_workers_with_it(tmp_path):
+    import os
+    import signal
+    import time
+
+    spec = tmp_path / "slow.toml"
+    spec.write_text('name = "slow"\nbase = "pitch-10"\n[set]\n'
+                    '"wind.turbulence.intensity" = "moderate"\n[grid]\n'
+                    '"wind.turbulence.seed" = [1, 2, 3, 4, 5, 6, 7, 8]\n')
+    proc = subprocess.Popen([sys.executable, "-m", "chuteviz", "sweep", str(spec), "-o",
+                             str(tmp_path / "out"), "--workers", "2"], cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def children():
+        out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(proc.pid)],
+                             capture_output=True, text=True).stdout
+        return [int(x) for x in out.split()]
+
+    deadline = time.time() + 60
+    while len(children()) < 2 and time.time() < deadline:
+        time.sleep(0.2)
+    kids = children()
+    assert len(kids) >= 2
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.time() + 10
+    alive = kids
+    while alive and time.time() < deadline:
+        time.sleep(0.2)
+        alive = [k for k in kids if os.path.exists(f"/proc/{k}")
+                 and open(f"/proc/{k}/stat").read().split()[2] != "Z"]
+    assert not alive, f"workers still running: {alive}"

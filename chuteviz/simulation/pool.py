@@ -10,8 +10,31 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Callable
 
 
+def _die_with_parent() -> None:
+    """Linux: ask the kernel to send this worker SIGTERM when its parent dies, so that
+    killing only the parent (kill -9) does not leave the pool running for minutes."""
+    if sys.platform != "linux":
+        return
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        if os.getppid() == 1:  # the parent died before the call
+            os._exit(1)
+    except (OSError, AttributeError):
+        pass
+
+
+def _worker_start(warm_up: Callable[[], object] | None) -> None:
+    _die_with_parent()
+    if warm_up is not None:
+        warm_up()
+
+
 def process_pool(workers: int, warm_up: Callable[[], object]) -> ProcessPoolExecutor:
-    """A pool of ``workers`` processes that start with the compiled kernels loaded.
+    """A pool of ``workers`` processes that start with the compiled kernels loaded, and exit
+    when this process dies.
 
     On Linux, with no other threads running, the workers are forked after ``warm_up`` has run
     in this process (compiling or loading the numba cache), so they start in milliseconds.
@@ -21,8 +44,8 @@ def process_pool(workers: int, warm_up: Callable[[], object]) -> ProcessPoolExec
     if fork:
         warm_up()
     ctx = multiprocessing.get_context("fork" if fork else "spawn")
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                               initializer=None if fork else warm_up)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_start,
+                               initargs=(None if fork else warm_up,))
 
 
 def available_cpus() -> int:

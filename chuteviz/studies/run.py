@@ -8,7 +8,6 @@ skips every case already in the journal. When the sweep completes, the journal b
 
 from __future__ import annotations
 
-import itertools
 import json
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
@@ -119,30 +118,79 @@ class SweepResult:
         return [r for r in self.rows if r["status"] != "ok"]
 
 
+def _crashed_row(job: Job, why: str) -> dict:
+    return {"case": job.task.index, "seed": job.task.seed, "params": job.task.overrides,
+            "status": "crashed", "error": why, "metrics": {}, "elapsed_s": 0.0}
+
+
+def _isolated(job: Job) -> dict:
+    """One case in a fresh process of its own: the retry of a case whose pool died."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    from chuteviz.simulation import ensure_compiled
+    from chuteviz.simulation.pool import process_pool
+
+    with process_pool(1, ensure_compiled) as pool:
+        try:
+            return pool.submit(run_case, job).result()
+        except BrokenProcessPool:
+            return _crashed_row(job, "the worker process died running this case, twice (a "
+                                     "native crash); rerun it alone with chuteviz simulate "
+                                     "and the row's params to see why")
+
+
+def _top_up(pool, queue: list[Job], in_flight: dict, ahead: int) -> None:
+    """Keep ``ahead`` cases submitted (a few per worker, so an interruption abandons few)."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    while queue and len(in_flight) < ahead:
+        try:
+            in_flight[pool.submit(run_case, queue[-1])] = queue[-1]
+        except BrokenProcessPool:   # a worker died: the caller finds out from its futures
+            return
+        queue.pop()
+
+
 def _local(jobs: list[Job], workers: int) -> Iterable[dict]:
+    """Rows as cases finish, on a pool of ``workers`` processes. If a worker dies (a native
+    crash takes the whole pool down), every case that was in flight is retried once, each in
+    a fresh process; one that dies again is journalled as ``crashed``. Then the sweep goes
+    on with a new pool."""
     if workers <= 1:
         for j in jobs:
             yield run_case(j)
         return
+    from concurrent.futures.process import BrokenProcessPool
+
     from chuteviz.simulation import ensure_compiled
     from chuteviz.simulation.pool import process_pool
 
-    with process_pool(workers, ensure_compiled) as pool:
-        pending = set()
-        it = iter(jobs)  # a few jobs ahead per worker, so an interruption abandons few
-        for j in itertools.islice(it, 2 * workers):
-            pending.add(pool.submit(run_case, j))
-        try:
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in sorted(finished, key=lambda f: f.result()["case"]):
-                    yield f.result()
-                    nxt = next(it, None)
-                    if nxt is not None:
-                        pending.add(pool.submit(run_case, nxt))
-        finally:  # interrupted (or the consumer stopped): drop what has not started
-            for f in pending:
-                f.cancel()
+    queue = list(reversed(jobs))
+    while queue:
+        in_flight: dict = {}
+        crashed: list[Job] = []
+        with process_pool(workers, ensure_compiled) as pool:
+
+            _top_up(pool, queue, in_flight, 2 * workers)
+            try:
+                while in_flight and not crashed:
+                    finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                    for f in sorted(finished, key=lambda f: in_flight[f].task.index):
+                        job = in_flight.pop(f)
+                        try:
+                            row = f.result()
+                        except BrokenProcessPool:
+                            crashed.append(job)
+                            continue
+                        yield row
+                    _top_up(pool, queue, in_flight, 2 * workers)
+            finally:  # interrupted, or the pool broke: drop what has not started
+                for f in in_flight:
+                    f.cancel()
+        if crashed:
+            crashed += in_flight.values()   # everything in flight died with the pool
+            for job in sorted(crashed, key=lambda j: j.task.index):
+                yield _isolated(job)
 
 
 def _dask(jobs: list[Job], address: str) -> Iterable[dict]:
