@@ -61,11 +61,21 @@ def _column_index(name: str, header: list[str], required, optional) -> dict[str,
              if col.lower() in lower}
     missing = [c for c in required if c not in index]
     if missing:
-        raise DataFileError(
-            f"{name}: missing column '{missing[0]}' (header has: {', '.join(header)}); "
-            f"required columns are {', '.join(required)}"
-        )
+        raise DataFileError(f"{name}: missing column '{missing[0]}' ({_header_words(header)}); "
+                            f"required columns are {', '.join(required)}")
     return index
+
+
+def _header_words(header: list[str]) -> str:
+    """What the header holds, for an error message: its column names if they look like
+    names, never the text of an arbitrary file (an error must not echo, say, /etc/passwd)."""
+    import re
+
+    names = [h for h in header if re.fullmatch(r"[A-Za-z][A-Za-z0-9_./-]{0,39}", h.strip())]
+    if not header or len(names) < len(header):
+        return "its first line is not a row of column names"
+    shown = ", ".join(names[:12]) + (", ..." if len(names) > 12 else "")
+    return f"header has: {shown}"
 
 
 def _parse_column(name: str, col: str, j: int, data: list[list[str]], linenos: list[int],

@@ -352,3 +352,21 @@ def test_angle_of_attack_at_the_cg_drops_the_rotation_term():
         l_c = aux[dyn.A_LC]
         lateral = abs(2.0 - 0.05 * l_c) if reference == "canopy" else 2.0
         assert aux[dyn.A_ALPHA] == pytest.approx(math.atan2(lateral, 50.0), rel=1e-12)
+
+
+def test_an_output_too_big_for_memory_is_refused_before_the_run():
+    """1 kHz over pitch-10's ~2400 s descent is ~1.9 GiB of output (54 columns x 8 bytes,
+    doubled for the buffer's growth); with 1 GB available the run is refused up front. The
+    descent-time estimate (IV.B steady descent, integrated over the altitude) is within 2 %
+    of the simulated descent for the Earth presets."""
+    from chuteviz.simulation.run import check_output_memory, expected_descent_s
+
+    case = load_case("pitch-10", {"solver.output_rate_hz": 1000.0})
+    need = check_output_memory(case, available_bytes=64e9)
+    assert abs(need - 2 * 1000.0 * expected_descent_s(case) * 54 * 8) <= 1e-6 * need
+    with pytest.raises(chuteviz.ChutevizError, match="solver.output_rate_hz.*GiB"):
+        check_output_memory(case, available_bytes=1e9)
+    for name in ("pitch-10", "droptest-ringsail"):
+        c = load_case(name)
+        t = chuteviz.simulate(c).time_s[-1]
+        assert abs(expected_descent_s(c) / t - 1) <= 0.02

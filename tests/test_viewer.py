@@ -253,3 +253,29 @@ def test_screenshot_example_writes_the_readme_images(tmp_path):
     assert r.returncode == 0, r.stderr
     for name in ("pitch-10", "coning-trim15"):
         assert _not_blank(tmp_path / f"{name}.png")[1] > 0.02
+
+
+@pytest.mark.viewer
+@pytest.mark.skipif(sys.platform != "linux", reason="reads /proc/net/tcp")
+def test_viewers_listen_on_loopback_only(tmp_path):
+    """--serve-web (issue 13, part 6): both the gRPC server and the web page listen on
+    127.0.0.1, not 0.0.0.0; ports are read from /proc/net/tcp while it serves."""
+    from chuteviz.viewer import headless
+
+    proc, url, page = headless.serve_web(grpc_port=headless.free_port(),
+                                         web_port=headless.free_port())
+    try:
+        ports = {int(url.rsplit(":", 1)[1].split("/")[0]), int(page.rsplit(":", 1)[1])}
+        listening = {}
+        for line in open("/proc/net/tcp").read().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            ip, port = local.split(":")
+            if state == "0A":   # LISTEN
+                listening[int(port, 16)] = ip
+        assert all(listening.get(p) == "0100007F" for p in ports), (ports, listening)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+    # and the wrapper that makes the SDK's spawned viewers bind to loopback
+    text = open(headless.bound_executable()).read()
+    assert "--bind 127.0.0.1" in text

@@ -5,16 +5,19 @@ from __future__ import annotations
 from pathlib import Path
 
 from chuteviz.case import load_case
+from chuteviz.outputs import claim_folder
 from chuteviz.simulation import simulate
 
 DEMO_CASES = ("pitch-10", "coning-20", "coning-trim15")
 
 
-def run_demo(recordings: str | Path = "recordings", viewer: bool = True) -> dict[str, Path]:
+def run_demo(recordings: str | Path = "recordings", viewer: bool = True,
+             overwrite: bool = False) -> dict[str, Path]:
     """Simulate the demo cases, stream each to ``recordings/<case>.mcap``, then replay them:
     in a viewer when there is a display, otherwise as ``.rrd`` files and PNG screenshots.
 
-    The demo's own outputs are regenerated on every run (they are overwritten).
+    Every file it would write is claimed first (chuteviz.outputs): an earlier demo's
+    recordings are replaced only with ``overwrite`` (``--force``).
     """
     from chuteviz import telemetry
     from chuteviz.cli.format import format_summary
@@ -22,6 +25,8 @@ def run_demo(recordings: str | Path = "recordings", viewer: bool = True) -> dict
     from chuteviz.viewer.app import interesting_time
 
     out = Path(recordings)
+    claim_folder(out, [f"{n}.{ext}" for n in DEMO_CASES for ext in ("mcap", "rrd", "png")],
+                 overwrite=overwrite)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Path] = {}
     trajs = []

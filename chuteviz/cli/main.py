@@ -40,7 +40,8 @@ def cmd_simulate(args) -> int:
         if args.live and not args.connect and not has_display():
             raise ChutevizError("--live needs a display to open the viewer; use --connect URL "
                                 "to send to a running viewer, or -o FILE.mcap and view it later")
-        sinks.append(RerunLiveSink(connect=args.connect))
+        _warn_bind(args.bind)
+        sinks.append(RerunLiveSink(connect=args.connect, bind=args.bind))
     if args.output:
         from chuteviz.telemetry import McapWriter
 
@@ -56,12 +57,28 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _warn_bind(bind: str) -> None:
+    from chuteviz.viewer.headless import is_loopback
+
+    if not is_loopback(bind):
+        print(f"warning: --bind {bind}: the viewer will accept connections from other "
+              "machines, with no authentication; anyone who reaches it can read and send "
+              "recordings", file=sys.stderr)
+
+
+def _bind_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--bind", default="127.0.0.1", metavar="ADDRESS",
+                   help="address a viewer started here listens on (default 127.0.0.1: this "
+                        "machine only; 0.0.0.0 exposes it to the network)")
+
+
 def cmd_view(args) -> int:
     from chuteviz.viewer import replay
 
+    _warn_bind(args.bind)
     result = replay(args.files, args.overlay, output=args.output, screenshot=args.screenshot,
                     connect=args.connect, serve_web=args.serve_web, overwrite=args.force,
-                    at_time_s=args.at)
+                    at_time_s=args.at, bind=args.bind)
     for w in result.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if result.message:
@@ -80,7 +97,7 @@ def cmd_view(args) -> int:
 def cmd_demo(args) -> int:
     from chuteviz.cli.demo import run_demo
 
-    run_demo(args.recordings, viewer=not args.no_viewer)
+    run_demo(args.recordings, viewer=not args.no_viewer, overwrite=args.force)
     return 0
 
 
@@ -119,6 +136,28 @@ def cmd_resonance(args) -> int:
     return 0
 
 
+def _warn_dask(address: str) -> None:
+    """Dask's protocol is pickle: whoever can reach a plain tcp:// scheduler can run code on
+    it and on this machine. tls:// with a Dask security configuration is the safe way."""
+    from urllib.parse import urlsplit
+
+    from chuteviz.viewer.headless import is_loopback
+
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme not in ("tcp", "tls", "inproc", "ucx", "ws", "wss") or not parts.hostname \
+            or (port is None and parts.scheme in ("tcp", "tls")):
+        raise ChutevizError(f"--dask {address}: not a Dask address; give e.g. "
+                            "tcp://127.0.0.1:8786 or tls://scheduler:8786")
+    if parts.scheme == "tcp" and not is_loopback(parts.hostname or ""):
+        print(f"warning: --dask {address}: plain tcp:// is unauthenticated pickle; anyone who "
+              "reaches the scheduler can run code on it and here. Use tls:// with a Dask "
+              "security configuration (docs/sweeps.md)", file=sys.stderr)
+
+
 def cmd_sweep(args) -> int:
     from chuteviz.simulation.pool import available_cpus
     from chuteviz.studies import load_sweep, run_sweep
@@ -127,6 +166,8 @@ def cmd_sweep(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ChutevizError(f"--workers: must be at least 1 (got {args.workers})")
     workers = args.workers or available_cpus()
+    if args.dask:
+        _warn_dask(args.dask)
     where = f"Dask scheduler {args.dask}" if args.dask else f"{workers} local worker(s)"
     print(f"{spec.name}: {spec.n_cases} cases on {where} -> {args.output}", flush=True)
     try:
@@ -236,6 +277,7 @@ def _add_simulate(sub) -> None:
                    help="stream to a Rerun viewer (spawned) while integrating")
     p.add_argument("--connect", metavar="URL",
                    help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
+    _bind_option(p)
     p.set_defaults(func=cmd_simulate)
 
 
@@ -252,9 +294,11 @@ def _add_view(sub) -> None:
     p.add_argument("--at", type=float, metavar="SECONDS",
                    help="simulation time to show in the screenshot (default: the largest "
                         "tilt after the first minute)")
-    p.add_argument("--serve-web", action="store_true", help="serve the web viewer on localhost")
+    p.add_argument("--serve-web", action="store_true",
+                   help="serve the web viewer (on --bind, 127.0.0.1 by default)")
     p.add_argument("--connect", metavar="URL", help="send to a running viewer at this URL")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    _bind_option(p)
     p.set_defaults(func=cmd_view)
 
 
@@ -265,6 +309,8 @@ def _add_demo(sub) -> None:
                    help="where the logs, recordings and screenshots go (default recordings/)")
     p.add_argument("--no-viewer", action="store_true",
                    help="write .rrd files and PNGs even if a display is available")
+    p.add_argument("--force", action="store_true",
+                   help="replace the recordings of an earlier demo")
     p.set_defaults(func=cmd_demo)
 
 

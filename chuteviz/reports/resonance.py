@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from chuteviz.analysis.resonance import Map, Report
-from chuteviz.errors import OutputExistsError
+from chuteviz.outputs import claim_folder
 from chuteviz.reports.figures import pyplot
 from chuteviz.reports.tables import write_columns, write_rows
 from chuteviz.simulation.trajectory import Trajectory
@@ -112,12 +112,16 @@ def figures(report: Report, out: Path) -> list[Path]:
             *(_map_figure(plt, report, m, out) for m in report.maps)]
 
 
+#: Every file write_outputs may write (claimed before any is written).
+OUTPUT_FILES = ("report.md", "trajectory.csv", "steady_descent.csv", "bands.csv",
+                "critical_strouhal.csv", "critical_reynolds.csv", "frequencies.png",
+                "margin.png", "critical_strouhal.png", "critical_reynolds.png", "resonance.rrd")
+
+
 def write_outputs(report: Report, traj: Trajectory, out_dir: str | Path, *,
                   overwrite: bool = False) -> dict[str, Path]:
     """report.md, CSV tables, PNG figures and resonance.rrd in ``out_dir``."""
-    out = Path(out_dir)
-    if (out / "report.md").exists() and not overwrite:
-        raise OutputExistsError(out, "already holds a report")
+    out = claim_folder(out_dir, OUTPUT_FILES, overwrite=overwrite)
     out.mkdir(parents=True, exist_ok=True)
     files = {
         "trajectory": write_columns(out / "trajectory.csv", report.trajectory),

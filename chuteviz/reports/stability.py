@@ -10,7 +10,7 @@ import numpy as np
 
 from chuteviz.analysis import stability as st
 from chuteviz.analysis.metrics import BANDS
-from chuteviz.errors import OutputExistsError
+from chuteviz.outputs import claim_folder
 from chuteviz.physics import shedding
 from chuteviz.reports.figures import pyplot
 from chuteviz.reports.tables import write_columns
@@ -187,9 +187,8 @@ def write_profile_outputs(profile: st.ModeProfile, traj: Trajectory | None, out_
                           *, overwrite: bool = False) -> dict[str, Path]:
     """modes.csv, modes.png, report.md, and with a trajectory stability.rrd (the run with the
     damping plot) and modes.mcap (``/chute/modes``)."""
-    out = Path(out_dir)
-    if (out / "report.md").exists() and not overwrite:
-        raise OutputExistsError(out, "already holds a report")
+    out = claim_folder(out_dir, ("modes.csv", "modes.png", "report.md", "stability.rrd",
+                                 "modes.mcap"), overwrite=overwrite)
     out.mkdir(parents=True, exist_ok=True)
     cols = profile.table()
     ivb_fn = ivb_frequency_hz(profile)
@@ -266,9 +265,7 @@ def map_figure(smap: st.StabilityMap, out: Path) -> Path | None:
 
 def write_map_outputs(smap: st.StabilityMap, out_dir, *, overwrite: bool = False,
                       elapsed_s: float | None = None) -> dict[str, Path]:
-    out = Path(out_dir)
-    if (out / "map.csv").exists() and not overwrite:
-        raise OutputExistsError(out, "already holds a map")
+    out = claim_folder(out_dir, ("map.csv", "map.png", "report.md"), overwrite=overwrite)
     out.mkdir(parents=True, exist_ok=True)
     X, Y = np.meshgrid(smap.x.values, smap.y.values)
     cols = {smap.x.key: X.ravel(), smap.y.key: Y.ravel(),

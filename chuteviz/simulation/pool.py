@@ -10,7 +10,7 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Callable
 
 
-def _die_with_parent() -> None:
+def die_with_parent() -> None:
     """Linux: ask the kernel to send this worker SIGTERM when its parent dies, so that
     killing only the parent (kill -9) does not leave the pool running for minutes."""
     if sys.platform != "linux":
@@ -20,14 +20,12 @@ def _die_with_parent() -> None:
         import signal
 
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-        if os.getppid() == 1:  # the parent died before the call
-            os._exit(1)
     except (OSError, AttributeError):
         pass
 
 
 def _worker_start(warm_up: Callable[[], object] | None) -> None:
-    _die_with_parent()
+    die_with_parent()
     if warm_up is not None:
         warm_up()
 

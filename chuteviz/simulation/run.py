@@ -15,11 +15,19 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 import numpy as np
 
 from chuteviz import __version__
-from chuteviz.case import Case
+from chuteviz.case import Case, CaseError
 from chuteviz.errors import AtmosphereRangeError, IntegrationError
 from chuteviz.physics import dynamics as dyn
+from chuteviz.physics import shedding
 from chuteviz.physics.outputs import OUTPUT_NAMES
-from chuteviz.simulation.packing import TURBULENCE_PATH_FACTOR, PackedCase, pack
+from chuteviz.simulation.packing import (
+    TURBULENCE_PATH_FACTOR,
+    PackedCase,
+    atmosphere_for,
+    drag_area_m2,
+    gravity_for,
+    pack,
+)
 from chuteviz.simulation.trajectory import OwnedColumns, SampleBlock, SolverStats, Trajectory
 
 #: Initial output capacity [samples]; doubled when full (65536 = 55 min at 20 Hz).
@@ -155,6 +163,45 @@ def _termination(run: _Integration, status: int) -> str | None:
         "ill-posed or the tolerances (solver.rtol/atol) are too tight")
 
 
+def _available_memory_bytes() -> float | None:
+    """MemAvailable from /proc/meminfo (Linux); None where it cannot be read."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    return None
+
+
+def expected_descent_s(case: Case) -> float:
+    """A quick estimate of the descent time [s]: the integral of dh / V over the release
+    altitude, with V the steady-descent speed (seed IV.B eq. 1) at each height; at most
+    ``solver.max_time_s``."""
+    h = np.linspace(0.0, case.initial.altitude_m, 200)
+    rho = atmosphere_for(case)(h + case.ground_elevation_m).density_kg_m3
+    v = shedding.steady_descent_velocity(rho, case.system_mass_kg, drag_area_m2(case),
+                                         gravity_for(case))
+    return float(min(np.trapezoid(1.0 / v, h), case.solver.max_time_s))
+
+
+def check_output_memory(case: Case, available_bytes: float | None = None) -> float:
+    """Refuse, before integrating, a run whose output would not fit in memory: samples
+    (output rate times the expected descent time) x columns x 8 bytes, doubled for the growth
+    of the output buffer, against 80 % of the memory available. Returns the estimate
+    [bytes]."""
+    need = 2.0 * expected_descent_s(case) * case.solver.output_rate_hz * len(OUTPUT_NAMES) * 8.0
+    avail = _available_memory_bytes() if available_bytes is None else available_bytes
+    if avail is not None and need > 0.8 * avail:
+        raise CaseError("solver.output_rate_hz",
+                        f"{case.solver.output_rate_hz:g} Hz over a descent of about "
+                        f"{expected_descent_s(case):.0f} s needs about {need / 2**30:.1f} GiB "
+                        f"of output, more than the {avail / 2**30:.1f} GiB available; lower "
+                        "the output rate (the integration does not depend on it)")
+    return need
+
+
 def simulate(case: Case, sinks: Sequence[Sink] = (), *,
              progress: Callable[[float, float], None] | None = None,
              segment_s: float | None = None) -> Trajectory:
@@ -184,6 +231,7 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
         Sinks are closed with the samples written so far before the error propagates.
     """
     packed = pack(case)
+    check_output_memory(case)
     compile_s = ensure_compiled()
     s = case.solver
     seg = segment_s if segment_s is not None else (1.0 if sinks else s.max_time_s)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable
 
 from chuteviz.errors import ChutevizError, OutputExistsError
+from chuteviz.outputs import claim_folder
 from chuteviz.studies.case_metrics import MetricSettings, case_metrics
 from chuteviz.studies.spec import CaseTask, SweepSpec
 
@@ -236,14 +237,19 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: s
     max_cases : stop after running this many cases (the rest run on resume)
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     stamp = out / "sweep.toml"
-    if stamp.exists() and stamp.read_text() != spec.source_text:
-        if not force:
-            raise OutputExistsError(out, "holds the results of a different sweep file",
-                                    "start over")
-        for f in ("cases.jsonl", "results.csv", "results.parquet", "summary.md"):
-            (out / f).unlink(missing_ok=True)
+    owned = ("cases.jsonl", "results.csv", "results.parquet", "summary.md")
+    if stamp.exists() and not stamp.is_symlink():
+        if stamp.read_text(errors="replace") != spec.source_text:
+            if not force:
+                raise OutputExistsError(out, "holds the results of a different sweep file",
+                                        "start over")
+            for f in owned:
+                (out / f).unlink(missing_ok=True)
+    else:
+        # not a sweep folder (yet): every file a sweep writes is claimed, as any output is
+        claim_folder(out, ("sweep.toml", *owned), overwrite=force)
+    out.mkdir(parents=True, exist_ok=True)
     stamp.write_text(spec.source_text)
     journal = Journal(out / "cases.jsonl")
     done = journal.read()

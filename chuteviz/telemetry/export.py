@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from chuteviz.errors import ChutevizError, OutputExistsError
+from chuteviz.errors import ChutevizError
+from chuteviz.outputs import claim
 from chuteviz.telemetry import channels as chm
 from chuteviz.telemetry.reader import McapError, read_log
 
@@ -50,8 +51,7 @@ def export(path: str | Path, out_path: str | Path, *, overwrite: bool = False) -
     if suffix not in (".csv", ".parquet"):
         raise ChutevizError(f"{out_path}: unknown export format '{suffix or '(none)'}'; "
                             "use a .csv or .parquet file name")
-    if out_path.exists() and not overwrite:
-        raise OutputExistsError(out_path)
+    claim([out_path], overwrite=overwrite)
     cols = table(path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".parquet":

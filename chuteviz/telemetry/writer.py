@@ -25,7 +25,8 @@ from mcap.opcode import Opcode
 
 from chuteviz import __version__
 from chuteviz.case import Case, epoch_ns
-from chuteviz.errors import ChutevizError, OutputExistsError
+from chuteviz.errors import ChutevizError
+from chuteviz.outputs import claim
 from chuteviz.simulation.trajectory import COLUMNS, SampleBlock, Trajectory
 from chuteviz.telemetry import _wire
 from chuteviz.telemetry import channels as chm
@@ -173,8 +174,7 @@ class McapWriter:
     def start(self, epoch_ns: int) -> None:
         """Create the file and write the header, the schemas and the channels (outside any
         chunk, so that a truncated file still describes itself)."""
-        if self.path.exists() and not self.overwrite:
-            raise OutputExistsError(self.path)
+        claim([self.path], overwrite=self.overwrite)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._file = open(self.path, "wb")

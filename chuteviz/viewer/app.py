@@ -12,6 +12,7 @@ import numpy as np
 import rerun as rr
 
 from chuteviz.errors import ChutevizError, OutputExistsError
+from chuteviz.outputs import claim
 from chuteviz.simulation.trajectory import Trajectory
 from chuteviz.viewer import headless
 from chuteviz.viewer.blueprint import blueprint
@@ -170,24 +171,31 @@ class ReplayResult:
     message: str = ""
     stream: rr.RecordingStream | None = None
     warnings: tuple[str, ...] = ()   # one line per damaged or truncated input log
+    process: object = None           # the web viewer's process (serve_web)
 
     def close(self) -> None:
         """Stop serving (a no-op for the other kinds of replay)."""
         if self.stream is not None:
             self.stream.disconnect()
             self.stream = None
+        if self.process is not None:
+            self.process.terminate()
+            self.process.wait(timeout=10)
+            self.process = None
 
 
 def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | Path] = (), *,
            output: str | Path | None = None, screenshot: str | Path | None = None,
            connect: str | None = None, serve_web: bool = False, spawn: bool | None = None,
-           overwrite: bool = False, at_time_s: float | None = None) -> ReplayResult:
+           overwrite: bool = False, at_time_s: float | None = None,
+           bind: str = headless.LOOPBACK) -> ReplayResult:
     """Replay logs in Rerun.
 
     Where it goes:
 
     * ``connect``: to a running viewer at that URL (``rerun+http://host:port/proxy``);
-    * ``serve_web``: a web viewer on localhost, serving until ``result.close()``;
+    * ``serve_web``: a web viewer listening on ``bind`` (127.0.0.1 by default: this machine
+      only), serving until ``result.close()``;
     * ``output``: an .rrd file with the layout embedded;
     * ``screenshot``: a PNG of the whole layout, rendered headlessly (also writes the .rrd);
     * otherwise a native viewer is spawned if there is a display, else the .rrd is written
@@ -201,10 +209,8 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
     from chuteviz.telemetry import damage_summary
 
     result = ReplayResult(warnings=tuple(w for w in map(damage_summary, trajs) if w))
-    if output is not None and Path(output).exists() and not overwrite:
-        raise OutputExistsError(output)
-    if screenshot is not None and Path(screenshot).exists() and not overwrite:
-        raise OutputExistsError(screenshot)
+    if output is not None or screenshot is not None:
+        claim([p for p in (output, screenshot) if p is not None], overwrite=overwrite)
 
     if connect or serve_web:
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
@@ -212,13 +218,16 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
             rec.connect_grpc(connect, default_blueprint=sc.blueprint())
             result.url = connect
         else:
-            url = rec.serve_grpc(default_blueprint=sc.blueprint())
-            rr.serve_web_viewer(connect_to=url, open_browser=False)
-            result.url = url
+            proc, url, page = headless.serve_web(bind)
+            rec.connect_grpc(url, default_blueprint=sc.blueprint())
+            result.url, result.process = url, proc
         log_scene(rec, sc)
         rec.flush()
         if serve_web:
-            result.message = f"serving the web viewer on http://127.0.0.1:9090 (data at {url})"
+            result.message = (f"serving the web viewer on {page}/?url={url} (listening on "
+                              f"{bind} only)" if headless.is_loopback(bind) else
+                              f"serving the web viewer on {page}/?url={url}, listening on "
+                              f"{bind}")
             result.stream = rec
         else:
             rec.disconnect()
@@ -230,15 +239,19 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
     if want_viewer:
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
         rr.spawn(recording=rec, default_blueprint=sc.blueprint(),
-                 executable_path=headless.rerun_executable())
+                 executable_path=headless.bound_executable(bind))
         log_scene(rec, sc)
         rec.flush()
         rec.disconnect()
         result.message = "opened in the Rerun viewer"
         return result
 
-    rrd = Path(output) if output is not None else (
-        first_input.with_suffix(".rrd") if first_input.suffix else first_input / "runs.rrd")
+    # the recording goes to -o; with only a screenshot, next to it; else next to the log
+    rrd = (Path(output) if output is not None else
+           Path(screenshot).with_suffix(".rrd") if screenshot is not None else
+           first_input.with_suffix(".rrd") if first_input.suffix else first_input / "runs.rrd")
+    if output is None:   # an implicit output: claimed like any other
+        claim([rrd], overwrite=overwrite)
     result.rrd = write_rrd(sc, rrd, overwrite=True)
     if screenshot is not None:
         when = at_time_s if at_time_s is not None else interesting_time(sc.runs[0][1])

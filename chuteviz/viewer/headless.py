@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from chuteviz.errors import ChutevizError
+from chuteviz.simulation.pool import die_with_parent
 
 
 def rerun_executable() -> str:
@@ -29,6 +30,76 @@ def rerun_executable() -> str:
     if not found:
         raise ChutevizError("the Rerun viewer was not found; reinstall with pip install -e .")
     return found
+
+
+LOOPBACK = "127.0.0.1"
+
+
+def is_loopback(address: str) -> bool:
+    """Whether ``address`` (an IP or host name) only accepts connections from this machine."""
+    import ipaddress
+
+    if address == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(address).is_loopback
+    except ValueError:
+        return False
+
+
+def bound_executable(bind: str = LOOPBACK) -> str:
+    """The viewer binary, made to listen on ``bind`` only.
+
+    The rerun-sdk 0.41 calls that start a viewer (``rr.spawn``, ``ViewerClient.spawn``) have
+    no bind address and listen on 0.0.0.0. Its command line has ``--bind``, so on POSIX this
+    returns a two-line wrapper script that passes it (written once per address under the
+    temporary folder); on Windows the binary itself, which keeps rerun's default.
+    """
+    exe = rerun_executable()
+    if os.name != "posix":
+        return exe
+    import hashlib
+    import shlex
+
+    folder = Path(tempfile.gettempdir()) / (
+        f"chuteviz-rerun-{os.getuid()}-" + hashlib.sha1(f"{exe}|{bind}".encode()).hexdigest()[:10])
+    wrapper = folder / "rerun"
+    text = f'#!/bin/sh\nexec {shlex.quote(exe)} --bind {shlex.quote(bind)} "$@"\n'
+    if not wrapper.exists() or wrapper.read_text() != text:
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        tmp = folder / f"rerun.{os.getpid()}"
+        tmp.write_text(text)
+        tmp.chmod(0o755)
+        tmp.replace(wrapper)
+    return str(wrapper)
+
+
+def serve_web(bind: str = LOOPBACK, grpc_port: int = 9876, web_port: int = 9090):
+    """A web viewer and its gRPC server, listening on ``bind`` only: the rerun command line
+    (``--serve-web --bind``), since the SDK's ``serve_grpc``/``serve_web_viewer`` cannot
+    choose the address. Returns (process, gRPC URL for the SDK, viewer URL)."""
+    import subprocess
+
+    proc = subprocess.Popen([rerun_executable(), "--serve-web", "--bind", bind, "--port",
+                             str(grpc_port), "--web-viewer-port", str(web_port)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env={**os.environ, "RUST_LOG": "error"},
+                            preexec_fn=die_with_parent if os.name == "posix" else None)
+    host = LOOPBACK if bind in ("0.0.0.0", "::") else bind
+    deadline = time.time() + 20
+    while time.time() < deadline:
+        if proc.poll() is not None:
+            raise ChutevizError(f"the web viewer did not start on {bind}:{grpc_port}/"
+                                f"{web_port} (exit {proc.returncode}); is a port in use?")
+        try:
+            with socket.create_connection((host, grpc_port), timeout=0.5):
+                break
+        except OSError:
+            time.sleep(0.2)
+    else:
+        proc.terminate()
+        raise ChutevizError(f"the web viewer did not answer on {host}:{grpc_port} within 20 s")
+    return proc, f"rerun+http://{host}:{grpc_port}/proxy", f"http://{host}:{web_port}"
 
 
 def has_display() -> bool:
@@ -95,7 +166,7 @@ def render(rrd: str | Path, png: str | Path, *, at_time_s: float | None = None,
     rrd, png = Path(rrd).resolve(), Path(png).resolve()
     png.parent.mkdir(parents=True, exist_ok=True)
     with ViewerClient.spawn(headless=True, port=free_port(), hide_welcome_screen=True,
-                            executable_path=rerun_executable()) as viewer:
+                            executable_path=bound_executable()) as viewer:
         viewer.open(str(rrd))
         deadline = time.time() + 60
         while time.time() < deadline and getattr(viewer.get_state(), "loading", False):

@@ -37,10 +37,14 @@ class RerunLiveSink:
         URL of a running viewer; by default a native viewer is spawned.
     max_rate_hz : float
         Sends are batched to at most this many per wall-clock second.
+    bind : str
+        The address a spawned viewer listens on (loopback by default).
     """
 
-    def __init__(self, connect: str | None = None, max_rate_hz: float = 20.0):
+    def __init__(self, connect: str | None = None, max_rate_hz: float = 20.0,
+                 bind: str = headless.LOOPBACK):
         self.connect = connect
+        self.bind = bind
         self.period = 1.0 / max_rate_hz
         self._pending: list[np.ndarray] = []
         self._last = 0.0
@@ -59,7 +63,7 @@ class RerunLiveSink:
             self.rec.connect_grpc(self.connect, default_blueprint=bp)
         else:
             rr.spawn(recording=self.rec, default_blueprint=bp,
-                     executable_path=headless.rerun_executable())
+                     executable_path=headless.bound_executable(self.bind))
         self.rec.send_recording_name(f"{case.name} (live)")
         log_run_static(self.rec, self.style, case)
         log_phase_grids(self.rec, limits)
