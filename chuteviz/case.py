@@ -74,6 +74,12 @@ def epoch_ns(text: str) -> int:
     return (delta.days * 86400 + delta.seconds) * 1_000_000_000 + delta.microseconds * 1000
 
 
+#: The largest magnitude any number in a case may have: 1e9 is beyond every physical
+#: quantity a descent has in SI units (a 1e9 kg payload, 1e9 m of altitude), and keeps the
+#: formulas (a canopy inertia goes as D0^5) far from floating-point overflow.
+MAX_MAGNITUDE = 1e9
+
+
 def _spec(default, check=None, doc="", finite=True):
     return field(default=default, metadata={"check": check, "doc": doc, "finite": finite})
 
@@ -377,10 +383,14 @@ def _build(cls, data: dict, prefix: str):
             kwargs[name] = _build(tp, data[name], key)
             continue
         value = _coerce(data[name], tp, key)
-        if f.metadata.get("finite", True):
-            for v in (value if isinstance(value, tuple) else (value,)):
-                if isinstance(v, float) and not math.isfinite(v):
-                    raise CaseError(key, f"must be finite (got {v})")
+        for v in (value if isinstance(value, tuple) else (value,)):
+            if not isinstance(v, float):
+                continue
+            if f.metadata.get("finite", True) and not math.isfinite(v):
+                raise CaseError(key, f"must be finite (got {v})")
+            if math.isfinite(v) and abs(v) > MAX_MAGNITUDE:
+                raise CaseError(key, f"{v:g} is beyond any physical system (|value| <= "
+                                     f"{MAX_MAGNITUDE:g}); check the units")
         check = f.metadata.get("check")
         if check is not None:
             problem = check(value)

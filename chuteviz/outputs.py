@@ -10,8 +10,10 @@ Nothing is written until every path has been claimed, so a refusal leaves no par
 
 from __future__ import annotations
 
+import contextlib
+import os
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Iterator
 
 from chuteviz.errors import ChutevizError, OutputExistsError
 
@@ -29,6 +31,11 @@ def claim(paths: Iterable[str | Path], *, overwrite: bool,
     """
     out = [Path(p) for p in paths]
     for p in out:
+        for parent in p.parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise ChutevizError(f"{p}: {parent} is a file, not a folder")
+                break
         if p.is_symlink():
             if not overwrite:
                 raise OutputExistsError(p, "is a symbolic link (dangling or not)", force_action)
@@ -54,3 +61,18 @@ def claim_folder(folder: str | Path, names: Iterable[str], *, overwrite: bool) -
         raise ChutevizError(f"{f} is a file, not a folder: give a folder")
     claim((f / n for n in names), overwrite=overwrite, force_action="overwrite them")
     return f
+
+
+@contextlib.contextmanager
+def atomic(path: str | Path) -> Iterator[Path]:
+    """Write ``path`` through a temporary name beside it, renamed into place only when the
+    block finishes: an interrupted or failed write (a full disk) leaves no partial file that
+    looks complete, and removes its temporary."""
+    final = Path(path)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = final.with_name(f".{final.name}.partial-{os.getpid()}")
+    try:
+        yield tmp
+        os.replace(tmp, final)
+    finally:
+        tmp.unlink(missing_ok=True)

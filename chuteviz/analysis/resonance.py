@@ -58,6 +58,13 @@ class Report:
         """One line per threshold: the altitude bands at risk, or 'no intersection'; first a
         warning if the trajectory does not reach the ground (a truncated log, say)."""
         lines = [f"PARTIAL: {self.partial}"] if self.partial else []
+        fn = np.asarray(self.trajectory["natural_frequency_hz"], dtype=float)
+        bad = float(np.mean(~np.isfinite(fn))) if fn.size else 0.0
+        if bad > 0:
+            lines.append(f"UNDEFINED: f_n (IV.B eq. 6) is not real at {100 * bad:.0f} % of the "
+                         "samples: its restoring moment d_dtv2cg (m_dtv g - D_dtv) + "
+                         "d_chute2cg (D_chute - m_chute g) is negative there (e.g. a payload "
+                         "lighter than its own drag); the margin covers only the rest")
         for thr in self.thresholds_pct:
             b = self.bands[thr]
             if b:
@@ -65,8 +72,11 @@ class Report:
                 lines.append(f"|margin| <= {thr:g}%: AT RISK {ranges}")
             else:
                 lines.append(f"|margin| <= {thr:g}%: no intersection")
-        lines.append(f"closest approach: margin {self.closest_margin_pct:+.1f}% at "
-                     f"{self.closest_altitude_m / 1e3:.2f} km")
+        if np.isfinite(self.closest_margin_pct):
+            lines.append(f"closest approach: margin {self.closest_margin_pct:+.1f}% at "
+                         f"{self.closest_altitude_m / 1e3:.2f} km")
+        else:
+            lines.append("closest approach: none (f_n is undefined everywhere)")
         return lines
 
 

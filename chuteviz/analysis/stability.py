@@ -476,12 +476,21 @@ def _neutral_tol(case: Case) -> float:
 
 def altitude_grid(case: Case, altitudes_m: Altitudes = None) -> np.ndarray:
     """The requested altitudes, checked against the atmosphere (one trailing distance above
-    the ground at the bottom so the canopy and payload stay inside the table)."""
-    h = DEFAULT_ALTITUDES_M if altitudes_m is None else np.asarray(altitudes_m, dtype=float)
-    if h.ndim != 1 or h.size == 0:
-        raise StabilityError("altitudes: give at least one altitude")
+    the ground at the bottom so the canopy and payload stay inside the table). By default
+    0-80 km at 500 m, cut to the case's own range: the release altitude, or the top of its
+    atmosphere table (Mars's ends at 54.4 km), whichever is lower."""
     lo, hi = atmosphere_for(case).altitude_range_m
     top = hi - case.ground_elevation_m
+    if altitudes_m is None:
+        ceiling = min(DEFAULT_ALTITUDES_M[-1], max(case.initial.altitude_m, 1000.0),
+                      top - case.canopy.trailing_distance_m)
+        h = DEFAULT_ALTITUDES_M[DEFAULT_ALTITUDES_M <= ceiling]
+        if h.size < 2 or h[-1] < ceiling:
+            h = np.append(h, ceiling)
+    else:
+        h = np.asarray(altitudes_m, dtype=float)
+    if h.ndim != 1 or h.size == 0:
+        raise StabilityError("altitudes: give at least one altitude")
     if h.max() > top or h.min() + case.ground_elevation_m < lo:
         raise StabilityError(f"altitudes: {h.min():g} to {h.max():g} m leaves the atmosphere "
                              f"table (0 to {top:g} m above ground)")

@@ -7,6 +7,8 @@ import sys
 import time
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 if TYPE_CHECKING:  # annotations only: importing them would load the kernel at start-up
     from chuteviz.simulation.trajectory import Trajectory
     from chuteviz.studies.run import SweepProgress
@@ -46,6 +48,12 @@ def format_summary(traj: Trajectory) -> str:
     else:
         settle = f"from {s.settle_altitude_m / 1e3:.2f} km (for 60 s or more)"
     lines.append(f"  rates < {s.settle_threshold_deg_s:g} deg/s      {settle}")
+    fn = traj.natural_frequency_hz
+    undefined = float(np.mean(~np.isfinite(fn))) if len(fn) else 0.0
+    if undefined > 0:
+        lines.append(f"  resonance channel       f_n undefined at {100 * undefined:.0f} % of the "
+                     "samples (the IV.B restoring moment is negative; chuteviz resonance "
+                     "explains)")
     st = traj.solver
     if st is not None:
         lines.append(f"  solver                  {st.steps} steps ({st.rejected_steps} rejected), "

@@ -14,6 +14,7 @@ from typing import Sequence
 
 from chuteviz import __version__
 from chuteviz.case import EQUATION_FORMS, load_case, preset_names
+from chuteviz.cli import args as cli_args
 from chuteviz.cli.format import ProgressPrinter, format_summary
 from chuteviz.errors import ChutevizError, OutputExistsError
 
@@ -34,6 +35,8 @@ def cmd_simulate(args) -> int:
 
     case = load_case(args.case, overrides=args.set, equations=args.equations)
     sinks = []
+    if args.connect:
+        cli_args.viewer_url(args.connect)
     if args.live or args.connect:
         from chuteviz.viewer import RerunLiveSink, has_display
 
@@ -76,6 +79,10 @@ def cmd_view(args) -> int:
     from chuteviz.viewer import replay
 
     _warn_bind(args.bind)
+    if args.at is not None:
+        cli_args.finite(str(args.at), "--at", low=0.0)
+    if args.connect:
+        cli_args.viewer_url(args.connect)
     result = replay(args.files, args.overlay, output=args.output, screenshot=args.screenshot,
                     connect=args.connect, serve_web=args.serve_web, overwrite=args.force,
                     at_time_s=args.at, bind=args.bind)
@@ -108,8 +115,8 @@ def cmd_resonance(args) -> int:
     from chuteviz.reports.resonance import write_outputs
     from chuteviz.simulation import simulate
 
-    if args.strouhal is not None and not args.strouhal > 0:
-        raise ChutevizError(f"--strouhal: must be > 0 (got {args.strouhal:g})")
+    if args.strouhal is not None:
+        cli_args.finite(str(args.strouhal), "--strouhal", positive=True)
     if args.band and any(not b > 0 for b in args.band):
         raise ChutevizError(f"--band: thresholds must be > 0 % (got "
                             f"{', '.join(f'{b:g}' for b in args.band)})")
@@ -204,6 +211,8 @@ def cmd_stability(args) -> int:
         x, y = (map_axis(a) for a in args.map)
         band = km_band(args.band_km, "--band-km") if args.band_km else None
         t0 = time.perf_counter()
+        if args.workers is not None and args.workers < 1:
+            raise ChutevizError(f"--workers: must be at least 1 (got {args.workers})")
         smap = st.stability_map(case, x, y, altitudes, band, workers=args.workers or 1)
         wall = time.perf_counter() - t0
         cross = smap.crossing_altitude_m
@@ -422,6 +431,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. head, which has exited
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+    except OSError as e:   # a read-only folder, a full disk, -o FILE/x: the system's words
+        import errno
+
+        where = f" {e.filename}" if e.filename else ""
+        hint = "; free some space or write elsewhere" if e.errno == errno.ENOSPC else ""
+        print(f"chuteviz: error: cannot write{where}: {e.strerror or e}{hint}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

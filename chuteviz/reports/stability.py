@@ -86,6 +86,8 @@ def verdict(profile: st.ModeProfile) -> list[str]:
         lines.append(f"fastest growth {g:.3f} 1/s (amplitude doubles in "
                      f"{math.log(2) / g:.1f} s) near the ground")
     for label, z, h, name in _band_summary(profile):
+        if not math.isfinite(z):
+            continue   # the band lies outside this case's altitudes
         neutral = ", neutral" if abs(z) < NEUTRAL_ZETA else ""
         lines.append(f"least damping {label}: zeta = {z:.3f} ({name}, at {h / 1e3:.1f} km"
                      f"{neutral})")

@@ -11,6 +11,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from chuteviz.outputs import atomic
+
 
 def cell(value: Any) -> str:
     """One value as its CSV text."""
@@ -23,8 +25,8 @@ def cell(value: Any) -> str:
 
 
 def write_rows(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> Path:
-    """A table given row by row."""
-    with open(path, "w", newline="") as f:
+    """A table given row by row (written through a temporary name, chuteviz.outputs.atomic)."""
+    with atomic(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(header)
         for row in rows:

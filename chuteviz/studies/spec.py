@@ -115,7 +115,23 @@ class SweepSpec:
 def _number(value, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise SweepError(f"{where}: must be a number (got {value!r})")
+    if not math.isfinite(value):
+        raise SweepError(f"{where}: must be a finite number (got {value!r})")
     return float(value)
+
+
+#: Most draws per grid point and cases per sweep: far beyond any study, small enough that a
+#: typo (n = 1000000000000) is an error rather than an afternoon of building a task list.
+MAX_DRAWS = 1_000_000
+MAX_CASES = 10_000_000
+
+
+def _table(r: "_Reader", data: dict, section: str) -> dict:
+    value = data.get(section, {})
+    if not isinstance(value, dict):
+        r.fail(section, f"must be a table ([{section}] with keys), not {type(value).__name__} "
+                        f"{value!r:.40}")
+    return dict(value)
 
 
 class _Reader:
@@ -143,7 +159,7 @@ def _swept(r: _Reader, data: dict) -> tuple[dict[str, list], dict[str, list]]:
     tables = {}
     for section in ("grid", "zip"):
         tables[section] = {}
-        for k, v in dict(data.get(section, {})).items():
+        for k, v in _table(r, data, section).items():
             if not isinstance(v, list):
                 r.fail(f"{section}.{k}", "must be an array of values")
             if not v:
@@ -188,18 +204,21 @@ def _dispersion(r: _Reader, key: str, d) -> Dispersion:
 
 
 def _monte_carlo(r: _Reader, data: dict) -> tuple[int, tuple[Dispersion, ...]]:
-    mc = dict(data.get("monte_carlo", {}))
+    mc = _table(r, data, "monte_carlo")
     n = mc.pop("n", 0)
-    disp_data = mc.pop("dispersions", {})
+    disp_data = _table(r, {"monte_carlo.dispersions": mc.pop("dispersions", {})},
+                       "monte_carlo.dispersions")
     r.unknown("monte_carlo.", mc, {"n", "dispersions"})  # n and dispersions are popped
     r.count("monte_carlo.n", n)
+    if n > MAX_DRAWS:
+        r.fail("monte_carlo.n", f"{n} draws per grid point is more than {MAX_DRAWS:,}")
     if disp_data and n == 0:
         r.fail("monte_carlo.n", "dispersions need a number of draws n > 0")
     return n, tuple(_dispersion(r, k, d) for k, d in disp_data.items())
 
 
 def _output(r: _Reader, data: dict) -> tuple[bool, float]:
-    out = dict(data.get("output", {}))
+    out = _table(r, data, "output")
     for k in out:
         if k not in ("save_mcap", "mcap_rate_hz"):
             r.fail(f"output.{k}", "unknown key; valid keys: save_mcap, mcap_rate_hz")
@@ -248,10 +267,13 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpe
     p = Path(path)
     r = _Reader(str(p))
     try:
-        text = p.read_text()
+        text = p.read_bytes().decode("utf-8")
         data = tomllib.loads(text)
     except OSError as e:
         raise SweepError(f"{r.label}: cannot read: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise SweepError(f"{r.label}: not UTF-8 text (byte {e.start}); a sweep file is TOML "
+                         "text") from None
     except tomllib.TOMLDecodeError as e:
         raise SweepError(f"{r.label}: not valid TOML: {e}") from None
 
@@ -262,19 +284,27 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpe
     if (p.parent / base).is_file():
         base = str((p.parent / base).resolve())
     seed = r.count("seed", data.get("seed", 0))
-    fixed = dict(data.get("set", {}))
+    fixed = _table(r, data, "set")
     fixed.update(parse_assignment(s) for s in overrides or [])
     grid, zipped = _swept(r, data)
     n, disps = _monte_carlo(r, data)
     if {**grid, **zipped}.keys() & {d.key for d in disps}:
         r.fail("monte_carlo.dispersions", "a key cannot be both swept and dispersed")
-    ms = dict(data.get("metrics", {}))
+    ms = _table(r, data, "metrics")
     r.unknown("metrics.", ms, set(MetricSettings.__dataclass_fields__))
-    settings = MetricSettings(**{k: _number(v, f"{r.label}: metrics.{k}") for k, v in ms.items()})
+    values = {k: _number(v, f"{r.label}: metrics.{k}") for k, v in ms.items()}
+    for k, v in values.items():
+        if not v > 0:
+            r.fail(f"metrics.{k}", f"must be > 0 (got {v:g})")
+    if values.get("onset_growth_factor", 2.0) < 1.0:
+        r.fail("metrics.onset_growth_factor", "must be at least 1 (a growth)")
+    settings = MetricSettings(**values)
     save_mcap, rate = _output(r, data)
     if overrides:  # part of the sweep's identity: a resumed sweep must use the same ones
         text += "\n# chuteviz sweep --set overrides:\n" + "".join(f"# {s}\n" for s in overrides)
     spec = SweepSpec(str(data.get("name", p.stem)), str(data.get("description", "")), base, seed,
                      fixed, grid, zipped, n, disps, settings, save_mcap, rate, text)
+    if spec.n_cases > MAX_CASES:
+        r.fail("grid", f"{spec.n_cases:,} cases is more than {MAX_CASES:,}")
     _check_case_keys(r, spec)
     return spec

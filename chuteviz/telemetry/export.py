@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from chuteviz.errors import ChutevizError
-from chuteviz.outputs import claim
+from chuteviz.outputs import atomic, claim
 from chuteviz.telemetry import channels as chm
 from chuteviz.telemetry.reader import McapError, read_log
 
@@ -53,16 +53,17 @@ def export(path: str | Path, out_path: str | Path, *, overwrite: bool = False) -
                             "use a .csv or .parquet file name")
     claim([out_path], overwrite=overwrite)
     cols = table(path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".parquet":
         try:
             import pyarrow as pa
             import pyarrow.parquet as pq
         except ImportError:
             raise ChutevizError("Parquet export needs pyarrow: pip install pyarrow") from None
-        pq.write_table(pa.table(cols), out_path)
+        with atomic(out_path) as tmp:
+            pq.write_table(pa.table(cols), tmp)
     else:
         data = np.column_stack(list(cols.values()))
-        np.savetxt(out_path, data, delimiter=",", fmt="%.17g", header=",".join(cols),
-                   comments="")
+        with atomic(out_path) as tmp:
+            np.savetxt(tmp, data, delimiter=",", fmt="%.17g", header=",".join(cols),
+                       comments="")
     return out_path

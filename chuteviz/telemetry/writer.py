@@ -291,13 +291,26 @@ class McapWriter:
         self.finish(run)
 
     def finish(self, run: Mapping[str, Any]) -> None:
-        """The ``run`` metadata (how it ended), the summary section and the footer."""
-        self._metadata("run", run)
-        data_crc = self._crc
-        self._write(_record(Opcode.DATA_END, struct.pack("<I", data_crc)))
-        self._write_summary()
-        self._file.close()
-        self._file = None
+        """The ``run`` metadata (how it ended), the summary section and the footer. If they
+        cannot be written (a full disk), the file is left as a truncated log, readable up to
+        its last complete chunk, and one error says so; it is raised once, not again on the
+        way out."""
+        try:
+            self._metadata("run", run)
+            data_crc = self._crc
+            self._write(_record(Opcode.DATA_END, struct.pack("<I", data_crc)))
+            self._write_summary()
+            self._file.close()
+        except OSError as e:
+            try:
+                self._file.close()
+            except OSError:
+                pass
+            raise ChutevizError(f"writing {self.path} failed: {e.strerror or e}; it is left "
+                                "as a truncated log (readable up to its last complete "
+                                "chunk)") from None
+        finally:
+            self._file = None
 
     def _chunk_index_records(self) -> bytes:
         """All ChunkIndex records at once: with a fixed channel set and

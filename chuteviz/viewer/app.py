@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import shutil
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,7 +13,7 @@ import numpy as np
 import rerun as rr
 
 from chuteviz.errors import ChutevizError, OutputExistsError
-from chuteviz.outputs import claim
+from chuteviz.outputs import atomic, claim
 from chuteviz.simulation.trajectory import Trajectory
 from chuteviz.viewer import headless
 from chuteviz.viewer.blueprint import blueprint
@@ -123,6 +124,11 @@ def log_scene(rec: rr.RecordingStream, sc: Scene) -> None:
     log_legend(rec)
 
 
+#: Free space below which an .rrd is not started: rerun's file writer cannot report a full
+#: disk to the caller, so it is checked first (a recording of one run is a few MiB).
+MIN_FREE_BYTES = 64 * 2**20
+
+
 def write_rrd(sc: Scene, path: str | Path, *, overwrite: bool = True,
               images: dict[str, Path] | None = None, images_title: str | None = None,
               modes: dict | None = None) -> Path:
@@ -141,12 +147,22 @@ def write_rrd(sc: Scene, path: str | Path, *, overwrite: bool = True,
     if path.exists() and not overwrite:
         raise OutputExistsError(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
-    rec.save(str(path), default_blueprint=sc.blueprint())
-    rec.send_recording_name(" vs ".join(s.name for s, _ in sc.runs))
-    log_scene(rec, sc)
-    rec.flush()
-    rec.disconnect()
+    if shutil.disk_usage(path.parent).free < MIN_FREE_BYTES:
+        raise ChutevizError(f"cannot write {path}: less than {MIN_FREE_BYTES // 2**20} MiB free "
+                            "on its disk")
+    with atomic(path) as tmp:   # a partial .rrd never sits under the final name
+        rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
+        rec.save(str(tmp), default_blueprint=sc.blueprint())
+        rec.send_recording_name(" vs ".join(s.name for s, _ in sc.runs))
+        log_scene(rec, sc)
+        try:
+            rec.flush(timeout_sec=600.0)
+        except RuntimeError as e:   # rerun's file writer stopped (a full disk, say)
+            raise ChutevizError(f"writing {path} failed ({e}); is its disk full?") from None
+        finally:
+            rec.disconnect()
+        if not tmp.exists() or tmp.stat().st_size == 0:
+            raise ChutevizError(f"writing {path} failed: nothing was written; is its disk full?")
     return path
 
 
