@@ -550,3 +550,32 @@ def test_killing_the_parent_takes_its_workers_with_it(tmp_path):
         alive = [k for k in kids if os.path.exists(f"/proc/{k}")
                  and open(f"/proc/{k}/stat").read().split()[2] != "Z"]
     assert not alive, f"workers still running: {alive}"
+
+
+def test_journal_lines_that_are_not_rows_are_skipped_and_their_cases_rerun(tmp_path):
+    spec = load_sweep(_write(tmp_path, _SMALL))
+    run_sweep(spec, tmp_path / "out", workers=1)
+    journal = tmp_path / "out" / "cases.jsonl"
+    lines = journal.read_text().splitlines()
+    # drop case 2's row, and add rows that are JSON but not rows, or not of this sweep
+    bad = ['[1, 2]', '{"foo": 1}', '{"case": 10}', json.dumps({**json.loads(lines[0]),
+                                                                "case": 99})]
+    journal.write_text("\n".join([lines[0], lines[1], *bad, lines[3], lines[4]]) + "\n")
+    res = run_sweep(spec, tmp_path / "out", workers=1)
+    assert res.ran == 1 and len(res.rows) == 5          # case 2 ran again, nothing else
+    assert len(res.warnings) == 4 and all("skipped" in w for w in res.warnings)
+    assert (tmp_path / "out" / "results.csv").is_file()
+
+
+def test_two_sweeps_never_write_one_folder(tmp_path):
+    from chuteviz.studies.run import _lock
+
+    out = tmp_path / "out"
+    out.mkdir()
+    held = _lock(out)
+    try:
+        with pytest.raises(chuteviz.ChutevizError, match="another sweep"):
+            run_sweep(load_sweep(_write(tmp_path, _SMALL)), out, workers=1)
+    finally:
+        held.close()
+    assert run_sweep(load_sweep(_write(tmp_path, _SMALL)), out, workers=1).ran == 5

@@ -185,6 +185,10 @@ def cmd_sweep(args) -> int:
         print(f"chuteviz: interrupted; finished cases are kept in {args.output}; run the same "
               "command again to resume", file=sys.stderr)
         return 130
+    for w in res.warnings[:5]:
+        print(f"warning: {w}", file=sys.stderr)
+    if len(res.warnings) > 5:
+        print(f"warning: ... {len(res.warnings) - 5} more journal lines skipped", file=sys.stderr)
     earlier = len(res.rows) - res.ran
     print(f"  {len(res.rows)} cases ({res.ran} run now in {res.wall_time_s:.1f} s"
           + (f", {earlier} from an earlier run" if earlier else "") + f"), "

@@ -9,6 +9,7 @@ skips every case already in the journal. When the sweep completes, the journal b
 from __future__ import annotations
 
 import json
+import os
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass, field
@@ -63,27 +64,54 @@ def run_case(job: Job) -> dict:
     return row
 
 
+_ROW_FIELDS = {"case": int, "seed": int, "params": dict, "status": str, "error": str,
+               "metrics": dict}
+
+
+def _row_problem(row, n_cases: int | None) -> str:
+    """'' if ``row`` is a journal row of a sweep of ``n_cases`` cases, else what is wrong."""
+    if not isinstance(row, dict):
+        return f"a {type(row).__name__}, not a row"
+    for key, tp in _ROW_FIELDS.items():
+        if not isinstance(row.get(key), tp) or isinstance(row.get(key), bool):
+            return f"no valid '{key}'"
+    if row["status"] not in ("ok", "failed", "crashed"):
+        return f"unknown status {row['status']!r}"
+    if row["case"] < 0 or (n_cases is not None and row["case"] >= n_cases):
+        return f"case {row['case']} is not in this sweep"
+    return ""
+
+
 class Journal:
     """The append-only record of finished cases."""
 
     def __init__(self, path: Path):
         self.path = path
+        self.skipped: list[str] = []   # lines that are not rows of this sweep
 
-    def read(self) -> dict[int, dict]:
+    def read(self, n_cases: int | None = None) -> dict[int, dict]:
         """Finished cases by number. A last line cut short by an interruption is dropped from
-        the file (its case runs again), so that later appends start on a fresh line."""
+        the file (its case runs again), so that later appends start on a fresh line. A line
+        that is not a row of this sweep (not JSON, not a row, a case number out of range) is
+        skipped and counted in ``skipped``: its case, if any, runs again."""
         done = {}
+        self.skipped = []
         if self.path.exists():
             raw = self.path.read_bytes()
             if raw and not raw.endswith(b"\n"):
                 with open(self.path, "r+b") as f:
                     f.truncate(raw.rfind(b"\n") + 1)
                 raw = raw[:raw.rfind(b"\n") + 1]
-            for line in raw.decode("utf-8", errors="replace").splitlines():
+            for k, line in enumerate(raw.decode("utf-8", errors="replace").splitlines(), 1):
                 try:
                     row = json.loads(line)
                 except json.JSONDecodeError:
-                    continue  # a line cut short by an interruption
+                    self.skipped.append(f"line {k}: not JSON")
+                    continue
+                problem = _row_problem(row, n_cases)
+                if problem:
+                    self.skipped.append(f"line {k}: {problem}")
+                    continue
                 done[row["case"]] = row
         return done
 
@@ -113,6 +141,7 @@ class SweepResult:
     wall_time_s: float
     ran: int
     files: dict[str, Path] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def failed(self) -> list[dict]:
@@ -210,14 +239,56 @@ def _dask(jobs: list[Job], address: str) -> Iterable[dict]:
         for f in as_completed(futures):
             try:
                 row = f.result()
-            except Exception as e:  # run_case records its own failures: this is the worker
-                raise ChutevizError(f"Dask scheduler {address}: a worker could not run case "
-                                    f"{jobs[futures.index(f)].task.index} ({type(e).__name__}: "
-                                    f"{e}); every worker needs chuteviz installed") from None
+            except Exception as e:  # run_case records its own failures: this is the system
+                raise ChutevizError(_dask_failure(client, address, e,
+                                                  jobs[futures.index(f)].task.index)) from None
             yield row
     finally:
-        client.cancel(futures)
-        client.close()
+        try:
+            client.cancel(futures)
+            client.close(timeout=5)
+        except Exception:  # noqa: BLE001 - a dead scheduler cannot be told anything
+            pass
+
+
+#: Exceptions that mean the connection to the scheduler is gone, not that a worker failed.
+_LOST = ("CommClosedError", "StreamClosedError", "TimeoutError", "CancelledError",
+         "FutureCancelledError", "ConnectionRefusedError", "OSError")
+
+
+def _dask_failure(client, address: str, e: Exception, case: int) -> str:
+    """What to tell the user when a Dask future fails: the scheduler is gone, or the worker
+    could not run the case (most often: chuteviz is not installed there)."""
+    lost = type(e).__name__ in _LOST or getattr(client, "status", "running") != "running"
+    if lost:
+        return (f"Dask scheduler {address}: the connection was lost while case {case} was "
+                f"running ({type(e).__name__}); the scheduler stopped or the network failed. "
+                "Finished cases are in the journal: run the same command again to resume")
+    return (f"Dask scheduler {address}: a worker could not run case {case} "
+            f"({type(e).__name__}: {e}); every worker needs chuteviz installed")
+
+
+def _lock(out: Path):
+    """An exclusive lock on ``out/.lock`` for as long as the sweep runs (released when the
+    process exits, however it exits): two sweeps never write one folder at once."""
+    f = open(out / ".lock", "a+")
+    try:
+        import fcntl
+    except ImportError:   # Windows: no advisory locks here
+        return f
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        f.seek(0)
+        who = f.read().strip() or "another process"
+        f.close()
+        raise ChutevizError(f"{out}: another sweep ({who}) is writing to this folder; wait for "
+                            "it to finish, or use another folder") from None
+    f.seek(0)
+    f.truncate()
+    f.write(f"pid {os.getpid()}")
+    f.flush()
+    return f
 
 
 def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: str | None = None,
@@ -251,8 +322,9 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: s
         claim_folder(out, ("sweep.toml", *owned), overwrite=force)
     out.mkdir(parents=True, exist_ok=True)
     stamp.write_text(spec.source_text)
+    lock = _lock(out)
     journal = Journal(out / "cases.jsonl")
-    done = journal.read()
+    done = journal.read(spec.n_cases)
     keep = spec.save_mcap if save_mcap is None else save_mcap
     base = spec.base_case()
     todo = [t for t in spec.tasks() if t.index not in done]
@@ -280,6 +352,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: s
             if on_row:
                 on_row(row)
     except BaseException:  # interrupted, or the executor failed: the journal has the rest
+        lock.close()
         if ran:
             report(final=True)
         raise
@@ -287,8 +360,11 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: s
     wall = time.perf_counter() - t0
     rows = [done[i] for i in sorted(done)]
     result = SweepResult(out, rows, wall, ran)
+    result.warnings = [f"{journal.path}: {s}; skipped (its case, if any, ran again)"
+                       for s in journal.skipped]
     if len(done) == spec.n_cases:
         from chuteviz.reports.sweep import write_outputs
 
         result.files = write_outputs(spec, rows, out)
+    lock.close()
     return result
