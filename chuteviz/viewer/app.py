@@ -254,8 +254,7 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
                                                    and headless.has_display())
     if want_viewer:
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
-        rr.spawn(recording=rec, default_blueprint=sc.blueprint(),
-                 executable_path=headless.bound_executable(bind))
+        rec.connect_grpc(headless.spawn_viewer(bind), default_blueprint=sc.blueprint())
         log_scene(rec, sc)
         rec.flush()
         rec.disconnect()

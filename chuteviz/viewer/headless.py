@@ -102,6 +102,47 @@ def serve_web(bind: str = LOOPBACK, grpc_port: int = 9876, web_port: int = 9090)
     return proc, f"rerun+http://{host}:{grpc_port}/proxy", f"http://{host}:{web_port}"
 
 
+def _listening(host: str, port: int) -> bool:
+    try:
+        with socket.create_connection((host, port), timeout=0.3):
+            return True
+    except OSError:
+        return False
+
+
+def spawn_viewer(bind: str = LOOPBACK, port: int = 9876, timeout_s: float = 20.0) -> str:
+    """A native viewer listening on ``bind``:``port`` (one already there is reused), as
+    ``rr.spawn`` does, but one that fails to start (no usable display) is an error naming
+    why, not a wait for ever. Returns the gRPC URL to connect to."""
+    import subprocess
+
+    host = LOOPBACK if bind in ("0.0.0.0", "::") else bind
+    url = f"rerun+http://{host}:{port}/proxy"
+    if _listening(host, port):
+        return url
+    log = tempfile.TemporaryFile()
+    proc = subprocess.Popen([bound_executable(bind), "--port", str(port)],
+                            stdout=subprocess.DEVNULL, stderr=log, start_new_session=True)
+    deadline = time.time() + timeout_s
+    while time.time() < deadline:
+        if _listening(host, port) and proc.poll() is None:
+            time.sleep(0.5)   # it may still fail to open its window just after binding
+            if proc.poll() is None:
+                return url
+        if proc.poll() is not None:
+            log.seek(0)
+            lines = [ln for ln in log.read().decode("utf-8", "replace").splitlines()
+                     if ln.strip()]
+            why = lines[-1][-160:] if lines else f"exit code {proc.returncode}"
+            raise ChutevizError(f"the Rerun viewer could not start ({why}); with no usable "
+                                "display, write a log with -o FILE.mcap and view it later, or "
+                                "send to a running viewer with --connect URL")
+        time.sleep(0.2)
+    proc.terminate()
+    raise ChutevizError(f"the Rerun viewer did not listen on {host}:{port} within "
+                        f"{timeout_s:g} s")
+
+
 def has_display() -> bool:
     """Whether a native viewer window can be opened."""
     if sys.platform in ("darwin", "win32"):

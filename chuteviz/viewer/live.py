@@ -62,8 +62,7 @@ class RerunLiveSink:
         if self.connect:
             self.rec.connect_grpc(self.connect, default_blueprint=bp)
         else:
-            rr.spawn(recording=self.rec, default_blueprint=bp,
-                     executable_path=headless.bound_executable(self.bind))
+            self.rec.connect_grpc(headless.spawn_viewer(self.bind), default_blueprint=bp)
         self.rec.send_recording_name(f"{case.name} (live)")
         log_run_static(self.rec, self.style, case)
         log_phase_grids(self.rec, limits)
