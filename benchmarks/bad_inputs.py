@@ -87,6 +87,8 @@ def inputs(d: Path) -> list[tuple[str, list[str], str]]:
         ("hangs", ["simulate", "baseline", "--set", "initial.altitude_m=1500", "--live",
                    "--display-for-test", ":99"], "could not start"),
         ("output targets", ["export", log, "-o", log / "x.csv"], "is a file, not a folder"),
+        ("output targets", ["export", log, "-o", "/proc/chuteviz-read-only/x.csv"],
+         "cannot write"),
         ("output targets", ["export", log, "-o", d / "folder.csv", "--force"],
          "is a folder, not a file"),
         ("logs", ["info", f["empty.mcap"]], "empty"),

@@ -383,19 +383,19 @@ def _build(cls, data: dict, prefix: str):
             kwargs[name] = _build(tp, data[name], key)
             continue
         value = _coerce(data[name], tp, key)
-        for v in (value if isinstance(value, tuple) else (value,)):
-            if not isinstance(v, float):
-                continue
-            if f.metadata.get("finite", True) and not math.isfinite(v):
-                raise CaseError(key, f"must be finite (got {v})")
-            if math.isfinite(v) and abs(v) > MAX_MAGNITUDE:
-                raise CaseError(key, f"{v:g} is beyond any physical system (|value| <= "
-                                     f"{MAX_MAGNITUDE:g}); check the units")
+        floats = [v for v in (value if isinstance(value, tuple) else (value,))
+                  if isinstance(v, float)]
+        if f.metadata.get("finite", True) and not all(math.isfinite(v) for v in floats):
+            raise CaseError(key, f"must be finite (got {value})")
         check = f.metadata.get("check")
         if check is not None:
             problem = check(value)
             if problem:
                 raise CaseError(key, problem)
+        big = [v for v in floats if math.isfinite(v) and abs(v) > MAX_MAGNITUDE]
+        if big:
+            raise CaseError(key, f"{big[0]:g} is beyond any physical system (|value| <= "
+                                 f"{MAX_MAGNITUDE:g}); check the units")
         kwargs[name] = value
     return cls(**kwargs)
 

@@ -91,3 +91,102 @@ def test_force_replaces(log, tmp_path):
     out.write_bytes(SENTINEL)
     r = cli("export", log, "-o", out, "--force")
     assert r.returncode == 0 and out.read_bytes() != SENTINEL
+
+
+# ------------------------------------------------------------------------------------------
+# the mechanisms behind the one-line errors of a full disk (issue 13, part 3), in process
+
+
+@pytest.mark.parametrize("fail", [False, True])
+def test_atomic_writes_leave_a_whole_file_or_none(tmp_path, fail):
+    from chuteviz.outputs import atomic
+
+    target = tmp_path / "t.csv"
+    with pytest.raises(OSError) if fail else _nothing():
+        with atomic(target) as tmp:
+            tmp.write_text("half")
+            if fail:
+                raise OSError(28, "No space left on device")
+            tmp.write_text("whole")
+    assert (not target.exists()) if fail else target.read_text() == "whole"
+    assert [p.name for p in tmp_path.iterdir()] == ([] if fail else ["t.csv"])
+
+
+def _nothing():
+    import contextlib
+
+    return contextlib.nullcontext()
+
+
+def test_a_full_disk_while_closing_a_log_raises_once_and_leaves_it_readable(tmp_path):
+    import chuteviz
+    from chuteviz.errors import ChutevizError
+
+    case = chuteviz.load_case("baseline", {"initial.altitude_m": 1500.0,
+                                           "initial.velocity_m_s": [0.0, 0.0, 7.0]})
+    path = tmp_path / "full.mcap"
+    writer = chuteviz.McapWriter(path)
+
+    class FullDisk:
+        """Writes go through until the footer, then the disk is full."""
+
+        def __init__(self, f):
+            self.f = f
+            self.full = False
+
+        def write(self, data):
+            if self.full:
+                raise OSError(28, "No space left on device")
+            return self.f.write(data)
+
+        def __getattr__(self, name):
+            return getattr(self.f, name)
+
+    real_finish = writer.finish
+
+    def finish(run):
+        writer._file = FullDisk(writer._file)
+        writer._file.full = True
+        real_finish(run)
+
+    writer.finish = finish
+    with pytest.raises(ChutevizError, match="No space left.*truncated log") as e:
+        chuteviz.simulate(case, sinks=[writer])
+    assert "\n" not in str(e.value)
+    back = chuteviz.read_mcap(path)          # every chunk before the footer is there
+    assert back.termination == "truncated" and len(back) > 0
+
+
+def test_a_lost_dask_scheduler_is_named_as_such():
+    from chuteviz.studies.run import _dask_failure
+
+    class Closed:
+        status = "closed"
+
+    class Running:
+        status = "running"
+
+    lost = _dask_failure(Closed(), "tcp://10.0.0.1:8786", RuntimeError("boom"), 7)
+    assert "connection was lost" in lost and "resume" in lost
+    install = _dask_failure(Running(), "tcp://10.0.0.1:8786", ModuleNotFoundError("chuteviz"), 7)
+    assert "needs chuteviz installed" in install
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="signals and timing of a Linux start-up")
+def test_ctrl_c_while_the_cli_loads_is_quiet():
+    import signal
+    import time
+
+    seen = 0
+    for delay in (0.15, 0.3, 0.5, 0.8):
+        p = subprocess.Popen([sys.executable, "-m", "chuteviz", "stability", "baseline"],
+                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+            seen += 1
+        out, err = p.communicate(timeout=60)
+        assert "Traceback" not in err, (delay, err[-500:])
+        if p.returncode == 130:
+            assert err.strip().splitlines()[-1] == "chuteviz: interrupted"
+    assert seen

@@ -269,3 +269,12 @@ def test_bad_input_gives_one_line(args, words):
     assert r.returncode == 2, r.stdout + r.stderr
     err = r.stderr.strip().splitlines()
     assert len(err) == 1 and words in err[0] and "Traceback" not in r.stderr
+
+
+def test_an_undefined_natural_frequency_is_said_not_hidden():
+    """msl-mars with a 1 kg payload: the IV.B restoring moment is negative everywhere, so f_n
+    is not real; the verdict says so and why instead of printing '+nan%' (issue 13)."""
+    traj = chuteviz.simulate(load_case("msl-mars", {"payload.mass_kg": 1.0}))
+    lines = chuteviz.resonance(traj).verdict()
+    assert any(ln.startswith("UNDEFINED:") and "restoring moment" in ln for ln in lines)
+    assert not any("nan" in ln for ln in lines)

@@ -265,3 +265,10 @@ def test_example_script_runs():
     heads = [line for line in r.stdout.splitlines() if not line.startswith(" ")]
     assert heads[0] == "consistent: stable to the ground"
     assert heads[1].startswith("as-published: unstable below 11.")
+
+
+def test_the_default_altitudes_are_the_cases_own():
+    """msl-mars releases at 11 km on Mars, whose table ends at 54.4 km: the default grid
+    stops at the release altitude instead of leaving the table (issue 13)."""
+    prof = st.modes(load_case("msl-mars"))
+    assert prof.altitude_m.min() == 0.0 and prof.altitude_m.max() == pytest.approx(11000.0)

@@ -53,8 +53,9 @@ def finite(text: str, flag: str, low: float | None = None, positive: bool = Fals
     except ValueError:
         raise ChutevizError(f"{flag}: {text!r} is not a number") from None
     if not np.isfinite(v) or (positive and not v > 0) or (low is not None and v < low):
-        need = "> 0" if positive else f">= {low:g}" if low is not None else "finite"
-        raise ChutevizError(f"{flag}: must be a finite number {need} (got {text})")
+        need = "> 0 and finite" if positive else f">= {low:g} and finite" if low is not None \
+            else "finite"
+        raise ChutevizError(f"{flag}: must be {need} (got {text})")
     return v
 
 
