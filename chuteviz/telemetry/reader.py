@@ -362,10 +362,11 @@ def scan(path: str | Path) -> Scan:
     not MCAP.
 
     Every CRC the format has is checked: each chunk's, each attachment's, the data
-    section's (DataEnd) and the summary's (Footer). A damaged record is reported and skipped:
-    the scan resumes at the next chunk the summary's chunk index names, or, if the summary
-    is itself damaged, at the next record that parses as a chunk with a matching CRC. The
-    chunks found are cross-checked against the chunk index and the statistics.
+    section's (DataEnd) and the summary's (Footer). With an intact summary, every record is
+    read at the offset its indexes give, so a damaged record costs only itself; without one
+    (a truncated file, a damaged summary), the records are walked in order, resuming after a
+    damaged one at the next record that parses as a chunk with a matching CRC. The chunks
+    found are cross-checked against the statistics (docs/telemetry.md).
     """
     p_ = Path(path)
     try:
@@ -384,9 +385,9 @@ def scan(path: str | Path) -> Scan:
     foot = _footer(raw)
     summary = _summary(raw, foot, out) if foot else None
     parts: list = []
-    if summary is not None:
+    if summary is not None and summary["chunks"]:
         data_end = _read_indexed(raw, buf, out, parts, summary)
-    else:
+    else:   # truncated, a damaged summary, or an unchunked file from another writer
         tried: set[int] = set()
 
         def resync(at: int) -> int | None:
