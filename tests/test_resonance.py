@@ -278,3 +278,18 @@ def test_an_undefined_natural_frequency_is_said_not_hidden():
     lines = chuteviz.resonance(traj).verdict()
     assert any(ln.startswith("UNDEFINED:") and "restoring moment" in ln for ln in lines)
     assert not any("nan" in ln for ln in lines)
+
+
+def test_reports_leave_the_callers_matplotlib_alone(tmp_path):
+    """Figures are drawn on stand-alone matplotlib Figures: a caller's backend stays, and
+    pyplot is never imported (issue 14: don't switch the caller's backend)."""
+    code = ("import sys, matplotlib; matplotlib.use('pdf'); import chuteviz; "
+            "from chuteviz.reports.resonance import write_outputs; "
+            "t = chuteviz.simulate(chuteviz.load_case('msl-mars')); "
+            f"f = write_outputs(chuteviz.resonance(t), t, {str(tmp_path / 'r')!r}); "
+            "assert matplotlib.get_backend() == 'pdf', matplotlib.get_backend(); "
+            "assert 'matplotlib.pyplot' not in sys.modules; "
+            "assert (f['frequencies_png']).stat().st_size > 10000")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
