@@ -7,8 +7,6 @@ import sys
 import time
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 if TYPE_CHECKING:  # annotations only: importing them would load the kernel at start-up
     from chuteviz.simulation.trajectory import Trajectory
     from chuteviz.studies.run import SweepProgress
@@ -48,6 +46,8 @@ def format_summary(traj: Trajectory) -> str:
     else:
         settle = f"from {s.settle_altitude_m / 1e3:.2f} km (for 60 s or more)"
     lines.append(f"  rates < {s.settle_threshold_deg_s:g} deg/s      {settle}")
+    import numpy as np
+
     fn = traj.natural_frequency_hz
     undefined = float(np.mean(~np.isfinite(fn))) if len(fn) else 0.0
     if undefined > 0:

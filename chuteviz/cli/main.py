@@ -14,7 +14,6 @@ from typing import Sequence
 
 from chuteviz import __version__
 from chuteviz.case import EQUATION_FORMS, load_case, preset_names
-from chuteviz.cli import args as cli_args
 from chuteviz.cli.format import ProgressPrinter, format_summary
 from chuteviz.errors import ChutevizError, OutputExistsError
 
@@ -36,6 +35,8 @@ def cmd_simulate(args) -> int:
     case = load_case(args.case, overrides=args.set, equations=args.equations)
     sinks = []
     if args.connect:
+        from chuteviz.cli import args as cli_args
+
         cli_args.viewer_url(args.connect)
     if args.live or args.connect:
         from chuteviz.viewer import RerunLiveSink, has_display
@@ -76,6 +77,7 @@ def _bind_option(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_view(args) -> int:
+    from chuteviz.cli import args as cli_args
     from chuteviz.viewer import replay
 
     _warn_bind(args.bind)
@@ -116,6 +118,8 @@ def cmd_resonance(args) -> int:
     from chuteviz.simulation import simulate
 
     if args.strouhal is not None:
+        from chuteviz.cli import args as cli_args
+
         cli_args.finite(str(args.strouhal), "--strouhal", positive=True)
     if args.band and any(not b > 0 for b in args.band):
         raise ChutevizError(f"--band: thresholds must be > 0 % (got "
