@@ -579,3 +579,25 @@ def test_two_sweeps_never_write_one_folder(tmp_path):
     finally:
         held.close()
     assert run_sweep(load_sweep(_write(tmp_path, _SMALL)), out, workers=1).ran == 5
+
+
+def test_parquet_outputs_carry_units_case_version_and_seed(tmp_path):
+    """Issue 14: the sweep's results.parquet and an exported log carry their units (per
+    column) and the case, version and seed (per file)."""
+    pq = pytest.importorskip("pyarrow.parquet")
+    from chuteviz import __version__
+
+    spec = load_sweep(_write(tmp_path, _SMALL))
+    res = run_sweep(spec, tmp_path / "out", workers=1, save_mcap=True)
+    t = pq.read_table(res.files["parquet"])
+    meta = {k.decode(): v.decode() for k, v in t.schema.metadata.items()}
+    assert meta["chuteviz_version"] == __version__ and meta["seed"] == str(spec.seed)
+    assert meta["base_case"] == "baseline" and meta["cases"] == "5"
+    assert t.schema.field("onset_altitude_m").metadata[b"unit"] == b"m"
+    assert t.schema.field("max_tilt_10_0km_deg").metadata[b"unit"] == b"deg"
+    log = next((tmp_path / "out" / "runs").glob("*.mcap"))
+    out = chuteviz.telemetry.export(log, tmp_path / "x.parquet")
+    e = pq.read_table(out)
+    assert e.schema.metadata[b"equations"] == b"consistent"
+    assert e.schema.field("pitch_deg").metadata[b"unit"] == b"deg"
+    assert e.schema.field("t_s").metadata[b"unit"] == b"s"

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from chuteviz.outputs import atomic
 from chuteviz.reports.figures import pyplot
 from chuteviz.reports.tables import cell, write_rows
 from chuteviz.studies.case_metrics import METRICS, TEXT_METRICS
@@ -44,22 +45,30 @@ def table(spec: SweepSpec, rows: list[dict]) -> tuple[list[str], list[list[Any]]
     return header, body
 
 
-def write_parquet(path: Path, header: list[str], body: list[list[Any]]) -> bool:
+def write_parquet(path: Path, header: list[str], body: list[list[Any]],
+                  metadata: dict[str, str] | None = None) -> bool:
+    """The results table as Parquet; each metric column carries its ``unit`` and meaning,
+    and the file ``metadata`` (the sweep, its base case, seed and chuteviz version)."""
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:
         return False
-    cols = {}
+    fields, arrays = [], []
     for j, name in enumerate(header):
         vals = [row[j] for row in body]
         if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
-            cols[name] = pa.array(vals, type=pa.int64() if name in ("case", "seed")
-                                  else pa.float64())
+            arr = pa.array(vals, type=pa.int64() if name in ("case", "seed") else pa.float64())
         else:
-            cols[name] = pa.array([v if isinstance(v, str) else cell(v) for v in vals],
-                                  type=pa.string())
-    pq.write_table(pa.table(cols), path)
+            arr = pa.array([v if isinstance(v, str) else cell(v) for v in vals],
+                           type=pa.string())
+        meta = ({"unit": METRICS[name][0], "meaning": METRICS[name][1]} if name in METRICS
+                else None)
+        fields.append(pa.field(name, arr.type, metadata=meta))
+        arrays.append(arr)
+    schema = pa.schema(fields, metadata=metadata or None)
+    with atomic(path) as tmp:
+        pq.write_table(pa.Table.from_arrays(arrays, schema=schema), tmp)
     return True
 
 
@@ -368,7 +377,11 @@ def write_outputs(spec: SweepSpec, rows: list[dict], out_dir: str | Path) -> dic
     header, body = table(spec, rows)
     files = {"csv": out / "results.csv"}
     write_rows(files["csv"], header, body)
-    if write_parquet(out / "results.parquet", header, body):
+    from chuteviz import __version__
+
+    meta = {"chuteviz_version": __version__, "sweep": spec.name, "base_case": spec.base,
+            "seed": str(spec.seed), "cases": str(len(rows))}
+    if write_parquet(out / "results.parquet", header, body, meta):
         files["parquet"] = out / "results.parquet"
     figs = grid_figures(spec, rows, out) + monte_carlo_figures(spec, rows, out)
     for f in figs:

@@ -41,6 +41,36 @@ def table(path: str | Path) -> dict[str, np.ndarray]:
     return out
 
 
+def units() -> dict[str, str]:
+    """Column name -> unit of :func:`table`'s columns."""
+    out = {"t_s": "s"}
+    for c in chm.CHANNELS:
+        for f in c.fields:
+            out.setdefault(f.name, f.unit)
+    for frame, _ in chm.TF_FRAMES:
+        for suffix in ("east_m", "north_m", "up_m"):
+            out.setdefault(f"{frame}_{suffix}", "m")
+    for name in chm.TF_ROTATION:
+        out.setdefault(name, "-")
+    return out
+
+
+def _with_units(pa, tab, source: str | Path):
+    """A Parquet table whose columns carry their unit, and whose file carries the log it
+    came from, its case, equations, seed and the chuteviz version."""
+    from chuteviz import __version__
+    from chuteviz.telemetry.reader import scan
+
+    u = units()
+    meta = scan(source).metadata.get("chuteviz", {})
+    fields = [pa.field(f.name, f.type, metadata={"unit": u.get(f.name, "")})
+              for f in tab.schema]
+    info = {"source_log": str(source), "chuteviz_version": __version__,
+            "case_name": meta.get("case_name", ""), "equations": meta.get("equations", ""),
+            "random_seed": meta.get("random_seed", "")}
+    return pa.Table.from_arrays(tab.columns, schema=pa.schema(fields, metadata=info))
+
+
 def export(path: str | Path, out_path: str | Path, *, overwrite: bool = False) -> Path:
     """Write :func:`table` as CSV (``.csv``, full float64 precision) or Parquet (``.parquet``).
 
@@ -60,7 +90,7 @@ def export(path: str | Path, out_path: str | Path, *, overwrite: bool = False) -
         except ImportError:
             raise ChutevizError("Parquet export needs pyarrow: pip install pyarrow") from None
         with atomic(out_path) as tmp:
-            pq.write_table(pa.table(cols), tmp)
+            pq.write_table(_with_units(pa, pa.table(cols), path), tmp)
     else:
         data = np.column_stack(list(cols.values()))
         with atomic(out_path) as tmp:
