@@ -232,6 +232,11 @@ class _Damaged(Exception):
     """A record that does not parse: the scan resynchronises past it."""
 
 
+#: What parsing a damaged record can raise; each is reported as damage, never escapes.
+_PARSE_ERRORS = (_Damaged, struct.error, ValueError, KeyError, IndexError, OverflowError,
+                 UnicodeDecodeError, MemoryError)
+
+
 def _footer(raw: bytes):
     """(footer offset, summary start, summary-offset start, summary CRC) from the end of the
     file, or None if the file does not end with a footer and the magic bytes."""
@@ -312,23 +317,21 @@ def _next_chunk(raw: bytes, after: int, limit: int, tried: set) -> int | None:
             return q
 
 
-def _read_records(raw: bytes, buf, out: Scan, parts: list, limit: int, resync) -> tuple:
-    """Walk the data section record by record; on a damaged record, report it and jump to
-    ``resync(offset)``. Returns (offsets of the chunks read, DataEnd offset or -1)."""
-    seen, data_end = set(), -1
+def _read_records(raw: bytes, buf, out: Scan, parts: list, resync) -> int:
+    """Walk the file record by record up to DataEnd or the footer; on a damaged record,
+    report it and jump to ``resync(offset)``. Returns the DataEnd offset, or -1."""
+    data_end = -1
     p, n = 8, len(raw)
-    while p < limit:
+    while p < n:
         if p + 9 > n:
             out.report("the file ends before the footer", damage=False)
             break
         op, length = _u("<BQ", buf, p)
         body = p + 9
-        if body + length > n and limit == n:
+        if body + length > n:
             out.report(f"the last record (at byte {p}) is cut short", damage=False)
             break
         try:
-            if body + length > limit:
-                raise _Damaged("its length runs past the data section")
             if op not in _DATA_OPS:
                 raise _Damaged(f"unknown record type 0x{op:02x}")
             if op == Opcode.FOOTER:
@@ -341,11 +344,8 @@ def _read_records(raw: bytes, buf, out: Scan, parts: list, limit: int, resync) -
                 break
             handler = _HANDLERS.get(op)
             if handler is not None:
-                if op == Opcode.CHUNK:
-                    seen.add(p)
                 handler(buf, body, length, p, out, parts)
-        except (_Damaged, struct.error, ValueError, KeyError, IndexError, OverflowError,
-                UnicodeDecodeError, MemoryError) as e:
+        except _PARSE_ERRORS as e:
             why = str(e) if isinstance(e, _Damaged) else "it does not parse"
             out.report(f"a damaged record at byte {p} ({why})")
             nxt = resync(p)
@@ -354,7 +354,7 @@ def _read_records(raw: bytes, buf, out: Scan, parts: list, limit: int, resync) -
             p = nxt
             continue
         p = body + length
-    return seen, data_end
+    return data_end
 
 
 def scan(path: str | Path) -> Scan:
@@ -396,7 +396,7 @@ def scan(path: str | Path) -> Scan:
                 tried.add(nxt)
             return nxt
 
-        _, data_end = _read_records(raw, buf, out, parts, len(raw), resync)
+        data_end = _read_records(raw, buf, out, parts, resync)
     out.ended = out.ended or foot is not None
     if out.unknown_compression and not out.chunks:
         raise McapError(f"{p_}: unsupported chunk compression "
@@ -455,8 +455,7 @@ def _read_indexed(raw, buf, out: Scan, parts: list, summary: dict) -> int:
             if found != op:
                 out.report(f"the record type byte at {offset} is damaged (0x{found:02x}); the "
                            "record was read as the summary's index says")
-        except (_Damaged, struct.error, ValueError, KeyError, IndexError, OverflowError,
-                UnicodeDecodeError, MemoryError) as e:
+        except _PARSE_ERRORS as e:
             why = str(e) if isinstance(e, _Damaged) else "it does not parse"
             if chunk is not None:
                 out.bad_chunks += 1
@@ -477,48 +476,6 @@ def _read_indexed(raw, buf, out: Scan, parts: list, summary: dict) -> int:
     return data_end
 
 
-def _check_data_crc(raw: bytes, out: Scan, data_end: int) -> None:
-    """The DataEnd record's CRC of every byte before it. It is what covers the records that
-    carry no CRC of their own: header, schemas, channels, metadata, message indexes."""
-    if data_end < 0 or data_end + 13 > len(raw):
-        return
-    (crc,) = struct.unpack_from("<I", raw, data_end + 9)
-    if crc == 0:
-        return  # not recorded (older chuteviz, other writers)
-    out.data_crc_ok = zlib.crc32(raw[:data_end]) == crc
-    # a damaged chunk or attachment already found accounts for the mismatch (one fault);
-    # otherwise it is in a record that has no CRC of its own, metadata included
-    out.data_crc_explained = out.damaged
-    if not out.data_crc_ok:
-        out.report("the data section's CRC does not match: a record is damaged"
-                   + ("" if out.damaged else " that has no CRC of its own (header, schema, "
-                      "channel, metadata or message index)"))
-
-
-def _read_missed_chunks(raw, buf, out: Scan, parts: list, summary: dict, seen: set) -> None:
-    """Chunks the index names that the record walk did not reach (a damaged record before
-    them), read at their indexed offsets; and the chunk and message counts checked."""
-    for offset, clen, start, end in summary["chunks"]:
-        if offset in seen:
-            continue
-        try:
-            op, length = _u("<BQ", raw, offset)
-            if length != clen - 9 and clen:
-                length = clen - 9
-            before = out.chunks
-            _on_chunk(buf, offset + 9, length, offset, out, parts)
-            if out.chunks > before:
-                out.report(f"the chunk at byte {offset} was recovered through the chunk index "
-                           "(a record before it is damaged)")
-        except (struct.error, ValueError, OverflowError, IndexError):
-            out.bad_chunks += 1
-            out.report(f"the chunk at byte {offset} ({(end - start) / 1e9:.2f} s of data) "
-                       "could not be read")
-    stats = summary["stats"]
-    if stats is not None:
-        out.expected_chunks, out.expected_messages = stats
-        if out.chunks != stats[0]:
-            out.report(f"{out.chunks} of the {stats[0]} chunks the summary lists were read")
 def _with_messages(out: Scan, parts: list) -> Scan:
     """The scan with every message part joined into one buffer and one message table, in
     time order (a chunk recovered through the index is read after the ones that follow it)."""
