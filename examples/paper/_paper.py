@@ -100,6 +100,15 @@ class Study:
         return name
 
 
+def at_altitude(altitude_m, values, where_m):
+    """``values`` (a column of a descent, in flight order) interpolated at the altitudes
+    ``where_m`` [m]; a scalar for a scalar."""
+    h = np.asarray(altitude_m, dtype=float)
+    order = np.argsort(h)
+    out = np.interp(where_m, h[order], np.asarray(values, dtype=float)[order])
+    return float(out) if np.ndim(out) == 0 else out
+
+
 def tilt_deg(traj) -> np.ndarray:
     return m.tilt_deg(traj.pitch_rad, traj.yaw_rad)
 

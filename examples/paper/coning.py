@@ -12,7 +12,18 @@ that physics does cause is the coning-trim15 preset: a canopy whose C_N crosses 
 from __future__ import annotations
 
 import numpy as np
-from _paper import COLOR, FORMS, LABEL, Row, band, fmt_km, pyplot, standalone, tilt_deg
+from _paper import (
+    COLOR,
+    FORMS,
+    LABEL,
+    Row,
+    at_altitude,
+    band,
+    fmt_km,
+    pyplot,
+    standalone,
+    tilt_deg,
+)
 
 
 def _rates(t, sel):
@@ -107,9 +118,7 @@ def run(study) -> list[Row]:
     ax.legend(fontsize=7)
     img9 = study.save(fig, "fig09-cg-fraction.png")
     t = c1["consistent"]
-    order = np.argsort(t.altitude_m)
-    cg = {k: float(np.interp(k * 1e3, t.altitude_m[order], t.cg_fraction[order]))
-          for k in (40, 10, 0)}
+    cg = {k: at_altitude(t.altitude_m, t.cg_fraction, k * 1e3) for k in (40, 10, 0)}
     rows.append(Row(
         9, "\"CG distance from the canopy CP, normalized by the canopy trailing distance\": "
            "moves towards the canopy below 40 km",

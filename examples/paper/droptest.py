@@ -11,18 +11,12 @@ system would resonate at the drop test's 63,000 ft.
 from __future__ import annotations
 
 import numpy as np
-from _paper import COLOR, FORMS, FT, LABEL, Row, pyplot, standalone
+from _paper import COLOR, FORMS, FT, LABEL, Row, at_altitude, pyplot, standalone
 
 import chuteviz
 
 FLIGHT_BAND_FT = (70000.0, 57000.0)   # seed IV: 40-45 deg swings between these altitudes
 RESONANCE_FT = 63000.0                 # seed IV.C: f_PVS ~ f_n here
-
-
-def _at(table, name, altitude_m):
-    h = table["altitude_m"]
-    order = np.argsort(h)
-    return float(np.interp(altitude_m, h[order], table[name][order]))
 
 
 def margin_on_grid(rep):
@@ -54,9 +48,7 @@ def run(study) -> list[Row]:
     ax2.set_xlabel("m_app / (m_canopy + m_DTV)", color="tab:purple")
     ax.legend(fontsize=7, loc="lower left")
     img23 = study.save(fig, "fig23-pvs-arm.png")
-    order = np.argsort(dt.altitude_m)
-    arm = {k: float(np.interp(k * 1e3, dt.altitude_m[order], dt.canopy_to_cg_m[order]))
-           for k in (30, 19.2, 5)}
+    arm = {k: at_altitude(dt.altitude_m, dt.canopy_to_cg_m, k * 1e3) for k in (30, 19.2, 5)}
     rows.append(Row(
         23, "\"Added mass has a significant effect on the excitation side force resulting from "
             "the PVS-induced motion\": a smaller F_PVS moment arm low down",
@@ -84,10 +76,10 @@ def run(study) -> list[Row]:
         return study.save(fig, name)
 
     img24 = freq_fig(rep, dt, "Fig. 24: drop test, f_PVS and f_n", "fig24-droptest-freq.png")
-    fn63 = _at(tt, "natural_frequency_ivb_hz", h63)
-    v63 = _at(tt, "airspeed_m_s", h63)
+    fn63 = at_altitude(tt["altitude_m"], tt["natural_frequency_ivb_hz"], h63)
+    v63 = at_altitude(tt["altitude_m"], tt["airspeed_m_s"], h63)
     st63 = fn63 * rep.inputs.projected_diameter_m / v63
-    m63 = _at(tt, "frequency_margin_pct", h63)
+    m63 = at_altitude(tt["altitude_m"], tt["frequency_margin_pct"], h63)
     bands20 = rep.bands[20.0]
     band_txt = ", ".join(f"{a / 1e3:.1f}-{b / 1e3:.1f} km" for a, b in bands20) or "none"
     rows.append(Row(

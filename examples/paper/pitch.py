@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 import numpy as np
-from _paper import COLOR, FORMS, LABEL, LIGHT, Row, fmt_km, pyplot, standalone
+from _paper import COLOR, FORMS, LABEL, LIGHT, Row, at_altitude, fmt_km, pyplot, standalone
 
 from chuteviz.simulation.packing import steady_descent_q_pa
 
@@ -37,9 +37,8 @@ def run(study) -> list[Row]:
                 ls="-" if f == "consistent" else "--")
     h = np.linspace(0, 80e3, 300)
     a = p10["consistent"]
-    order = np.argsort(a.altitude_m)
-    rho = np.interp(h, a.altitude_m[order], a.density_kg_m3[order])
-    c = np.interp(h, a.altitude_m[order], a.speed_of_sound_m_s[order])
+    rho = at_altitude(a.altitude_m, a.density_kg_m3, h)
+    c = at_altitude(a.altitude_m, a.speed_of_sound_m_s, h)
     for q_kpa in range(2, 13, 2):
         ax.plot(np.sqrt(2 * q_kpa * 1e3 / rho) / c, h / 1e3, color="0.6", lw=0.7, ls=":")
         ax.text(np.sqrt(2 * q_kpa * 1e3 / rho[120]) / c[120], h[120] / 1e3, f"{q_kpa} kPa",
@@ -55,8 +54,7 @@ def run(study) -> list[Row]:
     mach_peak = float(t.mach[np.argmax(t.dynamic_pressure_pa)])
     pub = p10["as-published"]
     hi = t.altitude_m > 12e3   # above the printed form's divergence
-    ob = np.argsort(pub.altitude_m)
-    dmach = float(np.max(np.abs(np.interp(t.altitude_m[hi], pub.altitude_m[ob], pub.mach[ob])
+    dmach = float(np.max(np.abs(at_altitude(pub.altitude_m, pub.mach, t.altitude_m[hi])
                                 / t.mach[hi] - 1)))
     rows.append(Row(
         1, "\"the trajectory begins to converge to a single isobar (~6 kPa)\"",
@@ -137,9 +135,7 @@ def run(study) -> list[Row]:
            title="Fig. 4: canopy apparent mass (both forms)")
     ax.legend(fontsize=7)
     img4 = study.save(fig, "fig04-apparent-mass.png")
-    order = np.argsort(t.altitude_m)
-    ma = {k: float(np.interp(k * 1e3, t.altitude_m[order], t.apparent_mass_kg[order]))
-          for k in (40, 10, 0)}
+    ma = {k: at_altitude(t.altitude_m, t.apparent_mass_kg, k * 1e3) for k in (40, 10, 0)}
     eq = float(np.interp(t.case.system_mass_kg, t.apparent_mass_kg, t.altitude_m))
     rows.append(Row(
         4, "\"Added mass increases sharply below 40 km\"",
@@ -162,8 +158,7 @@ def run(study) -> list[Row]:
     for f in FORMS:
         a, b = p10[f], p70[f]
         sel = (a.altitude_m < 40e3) & (a.altitude_m > 12e3)
-        ob = np.argsort(b.altitude_m)
-        th70 = np.interp(a.altitude_m[sel], b.altitude_m[ob], b.pitch_rad[ob])
+        th70 = at_altitude(b.altitude_m, b.pitch_rad, a.altitude_m[sel])
         diff[f] = float(np.degrees(np.max(np.abs(th70 - a.pitch_rad[sel]))))
     rows.append(Row(
         5, "\"Large initial disturbance ... similar behavior ... Again, damping at ~45 km\"; "
