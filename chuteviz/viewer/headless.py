@@ -74,6 +74,33 @@ def bound_executable(bind: str = LOOPBACK) -> str:
     return str(wrapper)
 
 
+def _listening(host: str, port: int) -> bool:
+    try:
+        with socket.create_connection((host, port), timeout=0.3):
+            return True
+    except OSError:
+        return False
+
+
+def _connect_host(bind: str) -> str:
+    """The address to connect to a server bound to ``bind`` (any-address means loopback)."""
+    return LOOPBACK if bind in ("0.0.0.0", "::") else bind
+
+
+def _wait_listening(proc, host: str, port: int, timeout_s: float, settle_s: float = 0.0):
+    """True once ``proc`` listens on host:port and is still alive ``settle_s`` later; False
+    if it exits first; None if neither happens within ``timeout_s``."""
+    deadline = time.time() + timeout_s
+    while time.time() < deadline:
+        if proc.poll() is not None:
+            return False
+        if _listening(host, port):
+            time.sleep(settle_s)
+            return proc.poll() is None
+        time.sleep(0.2)
+    return None
+
+
 def serve_web(bind: str = LOOPBACK, grpc_port: int = 9876, web_port: int = 9090):
     """A web viewer and its gRPC server, listening on ``bind`` only: the rerun command line
     (``--serve-web --bind``), since the SDK's ``serve_grpc``/``serve_web_viewer`` cannot
@@ -85,29 +112,15 @@ def serve_web(bind: str = LOOPBACK, grpc_port: int = 9876, web_port: int = 9090)
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env={**os.environ, "RUST_LOG": "error"},
                             preexec_fn=die_with_parent if os.name == "posix" else None)
-    host = LOOPBACK if bind in ("0.0.0.0", "::") else bind
-    deadline = time.time() + 20
-    while time.time() < deadline:
-        if proc.poll() is not None:
-            raise ChutevizError(f"the web viewer did not start on {bind}:{grpc_port}/"
-                                f"{web_port} (exit {proc.returncode}); is a port in use?")
-        try:
-            with socket.create_connection((host, grpc_port), timeout=0.5):
-                break
-        except OSError:
-            time.sleep(0.2)
-    else:
+    host = _connect_host(bind)
+    up = _wait_listening(proc, host, grpc_port, 20.0)
+    if up is False:
+        raise ChutevizError(f"the web viewer did not start on {bind}:{grpc_port}/"
+                            f"{web_port} (exit {proc.returncode}); is a port in use?")
+    if up is None:
         proc.terminate()
         raise ChutevizError(f"the web viewer did not answer on {host}:{grpc_port} within 20 s")
     return proc, f"rerun+http://{host}:{grpc_port}/proxy", f"http://{host}:{web_port}"
-
-
-def _listening(host: str, port: int) -> bool:
-    try:
-        with socket.create_connection((host, port), timeout=0.3):
-            return True
-    except OSError:
-        return False
 
 
 def spawn_viewer(bind: str = LOOPBACK, port: int = 9876, timeout_s: float = 20.0) -> str:
@@ -116,31 +129,28 @@ def spawn_viewer(bind: str = LOOPBACK, port: int = 9876, timeout_s: float = 20.0
     why, not a wait for ever. Returns the gRPC URL to connect to."""
     import subprocess
 
-    host = LOOPBACK if bind in ("0.0.0.0", "::") else bind
+    host = _connect_host(bind)
     url = f"rerun+http://{host}:{port}/proxy"
     if _listening(host, port):
         return url
     log = tempfile.TemporaryFile()
     proc = subprocess.Popen([bound_executable(bind), "--port", str(port)],
                             stdout=subprocess.DEVNULL, stderr=log, start_new_session=True)
-    deadline = time.time() + timeout_s
-    while time.time() < deadline:
-        if _listening(host, port) and proc.poll() is None:
-            time.sleep(0.5)   # it may still fail to open its window just after binding
-            if proc.poll() is None:
-                return url
-        if proc.poll() is not None:
-            log.seek(0)
-            lines = [ln for ln in log.read().decode("utf-8", "replace").splitlines()
-                     if ln.strip()]
-            why = lines[-1][-160:] if lines else f"exit code {proc.returncode}"
-            raise ChutevizError(f"the Rerun viewer could not start ({why}); with no usable "
-                                "display, write a log with -o FILE.mcap and view it later, or "
-                                "send to a running viewer with --connect URL")
-        time.sleep(0.2)
-    proc.terminate()
-    raise ChutevizError(f"the Rerun viewer did not listen on {host}:{port} within "
-                        f"{timeout_s:g} s")
+    # it may still fail to open its window just after binding: alive 0.5 s later counts
+    up = _wait_listening(proc, host, port, timeout_s, settle_s=0.5)
+    if up:
+        return url
+    if up is None:
+        proc.terminate()
+        raise ChutevizError(f"the Rerun viewer did not listen on {host}:{port} within "
+                            f"{timeout_s:g} s")
+    proc.wait()
+    log.seek(0)
+    lines = [ln for ln in log.read().decode("utf-8", "replace").splitlines() if ln.strip()]
+    why = lines[-1][-160:] if lines else f"exit code {proc.returncode}"
+    raise ChutevizError(f"the Rerun viewer could not start ({why}); with no usable display, "
+                        "write a log with -o FILE.mcap and view it later, or send to a running "
+                        "viewer with --connect URL")
 
 
 def has_display() -> bool:
