@@ -102,7 +102,7 @@ def _metric(rows: list[dict], name: str) -> np.ndarray:
                      for r in rows], dtype=float)
 
 
-def _status_counts(rows: list[dict]) -> str:
+def status_counts(rows: list[dict]) -> str:
     counts: dict[str, int] = {}
     for r in rows:
         if r["status"] == "ok":
@@ -135,7 +135,7 @@ def _spread_section(spec: SweepSpec, rows: list[dict]) -> list[str]:
     head = [*(k.split(".")[-1] for k in keys), "onset", *_SPREAD]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for gkey, grows in _groups(rows, keys).items():
-        cells = [*gkey, _status_counts(grows), *(_spread(_metric(grows, n_), n_) for n_ in _SPREAD)]
+        cells = [*gkey, status_counts(grows), *(_spread(_metric(grows, n_), n_) for n_ in _SPREAD)]
         lines.append("| " + " | ".join(cells) + " |")
     return lines + [""]
 
@@ -188,7 +188,7 @@ def summary_markdown(spec: SweepSpec, rows: list[dict], files: list[Path]) -> st
                 *[f"{n} p5 / p50 / p95" for n in _MC_SUMMARY]]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for gkey, grows in _groups(rows, keys).items():
-            cells = [*gkey, str(len(grows)), _status_counts(grows)]
+            cells = [*gkey, str(len(grows)), status_counts(grows)]
             for name in _MC_SUMMARY:
                 v = _metric(grows, name)
                 v = v[np.isfinite(v)]
@@ -225,16 +225,16 @@ def summary_markdown(spec: SweepSpec, rows: list[dict], files: list[Path]) -> st
 # figures
 
 
-def _seed_line(ax, rows, x_key, name, fmt, scale, color, **kw):
+def seed_line(ax, rows, x_key, name, fmt, scale, color, **kw):
     """A metric against x_key: the median line, and the band of its spread over turbulence
     seeds where the rows hold several."""
-    x, mid, lo, hi = _over_seeds(rows, x_key, name)
+    x, mid, lo, hi = over_seeds(rows, x_key, name)
     ax.plot(x, mid * scale, fmt, color=color, **kw)
     if np.any(hi > lo):
         ax.fill_between(x, lo * scale, hi * scale, color=color, alpha=0.15, lw=0)
 
 
-def _over_seeds(rows: list[dict], x_key: str, name: str):
+def over_seeds(rows: list[dict], x_key: str, name: str):
     """(x, median, min, max) of a metric at each value of x_key, over whatever else varies
     within the rows (the turbulence seeds); NaN where no case has a finite value."""
     xs = sorted({float(r["params"][x_key]) for r in rows})
@@ -270,7 +270,7 @@ def grid_figures(spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
             lab = _label(dict(zip(group_keys, gkey)))
 
             def line(ax, name, fmt, scale=1.0, _g=grows, _c=col, _x=x_key, **kw):
-                _seed_line(ax, _g, _x, name, fmt, scale, _c, **kw)
+                seed_line(ax, _g, _x, name, fmt, scale, _c, **kw)
 
             line(axs[0], "settle_altitude_m", "o-", 1e-3, label=f"settle, {lab}")
             line(axs[0], "onset_altitude_m", "s--", 1e-3, label=f"instability onset, {lab}")

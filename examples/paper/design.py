@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 from _paper import COLOR, FORMS, LABEL, Row, pyplot, standalone
 
+from chuteviz.reports.sweep import over_seeds, seed_line, status_counts
+
 SWEEPS = Path(__file__).parents[1] / "sweeps"
 
 
@@ -60,30 +62,23 @@ def _sweep(study, name: str, extra_set: dict | None = None, tag: str = "",
 
 
 def _stat(rows, key, name, form):
-    """x, median, min, max of a metric over seeds, for one equation form."""
-    sel = [r for r in rows if r["params"]["equations"] == form]
-    xs = sorted({float(r["params"][key]) for r in sel})
-    out = []
-    for x in xs:
-        v = np.array([r["metrics"][name] for r in sel if float(r["params"][key]) == x], float)
-        v = v[np.isfinite(v)]
-        out.append((np.median(v), v.min(), v.max()) if v.size else (np.nan,) * 3)
-    return np.array(xs), np.array(out).reshape(-1, 3)
+    """x, and (median, min, max) over seeds of a metric, for one equation form."""
+    x, mid, lo, hi = over_seeds(_form(rows, form), key, name)
+    return x, np.column_stack([mid, lo, hi])
+
+
+def _form(rows, form):
+    return [r for r in rows if r["params"]["equations"] == form]
 
 
 def _plot(ax, rows, key, name, scale=1e-3, forms=FORMS, style="o-", label=""):
     for f in forms:
-        x, s = _stat(rows, key, name, f)
-        ax.plot(x, s[:, 0] * scale, style, color=COLOR[f], label=f"{label}{LABEL[f]}", ms=4)
-        ax.fill_between(x, s[:, 1] * scale, s[:, 2] * scale, color=COLOR[f], alpha=0.15, lw=0)
+        seed_line(ax, _form(rows, f), key, name, style, scale, COLOR[f],
+                  label=f"{label}{LABEL[f]}", ms=4)
 
 
 def _statuses(rows, form):
-    got = {}
-    for r in rows:
-        if r["params"]["equations"] == form:
-            got[r["metrics"]["onset_status"]] = got.get(r["metrics"]["onset_status"], 0) + 1
-    return ", ".join(f"{k} {v}" for k, v in sorted(got.items()))
+    return status_counts(_form(rows, form))
 
 
 def _range(rows, key, name, form, scale=1e-3, unit="km", digits=1):
