@@ -191,12 +191,13 @@ def check_output_memory(case: Case, available_bytes: float | None = None) -> flo
     (output rate times the expected descent time) x columns x 8 bytes, doubled for the growth
     of the output buffer, against 80 % of the memory available. Returns the estimate
     [bytes]."""
-    need = 2.0 * expected_descent_s(case) * case.solver.output_rate_hz * len(OUTPUT_NAMES) * 8.0
+    descent_s = expected_descent_s(case)
+    need = 2.0 * descent_s * case.solver.output_rate_hz * len(OUTPUT_NAMES) * 8.0
     avail = _available_memory_bytes() if available_bytes is None else available_bytes
     if avail is not None and need > 0.8 * avail:
         raise CaseError("solver.output_rate_hz",
                         f"{case.solver.output_rate_hz:g} Hz over a descent of about "
-                        f"{expected_descent_s(case):.0f} s needs about {need / 2**30:.1f} GiB "
+                        f"{descent_s:.0f} s needs about {need / 2**30:.1f} GiB "
                         f"of output, more than the {avail / 2**30:.1f} GiB available; lower "
                         "the output rate (the integration does not depend on it)")
     return need
