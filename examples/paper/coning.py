@@ -20,6 +20,7 @@ from _paper import (
     at_altitude,
     band,
     fmt_km,
+    plot_tilt_trace,
     pyplot,
     standalone,
     tilt_deg,
@@ -154,22 +155,14 @@ def run(study) -> list[Row]:
         "initial.pitch_deg": 5.0, "initial.yaw_deg": 5.0}) for f in FORMS}
     trim = study.run("coning-trim15", "consistent")
 
-    def trace(ax, tr, sel, color, title):
-        length = tr.payload_to_cg_m + tr.canopy_to_cg_m
-        ax.plot(np.degrees((tr.canopy_east_m - tr.payload_east_m) / length)[sel],
-                np.degrees((tr.canopy_north_m - tr.payload_north_m) / length)[sel],
-                color=color, lw=0.6)
-        ax.set(title=title, xlabel="axis tilt east [deg]", ylabel="axis tilt north [deg]")
-        ax.set_aspect("equal", adjustable="datalim")
-
     fig, axs = plt.subplots(1, 3, figsize=(11, 3.9), layout="constrained")
     idx = {}
     for ax, f in zip(axs[:2], FORMS):
         sel = diag[f].time_s <= 200.0
-        trace(ax, diag[f], sel, COLOR[f], f"5+5 deg at 20 km, 200 s:\n{LABEL[f]}")
+        plot_tilt_trace(ax, diag[f], sel, COLOR[f], f"5+5 deg at 20 km, 200 s:\n{LABEL[f]}")
         idx[f] = study.metrics(diag[f])["coning_index_40_10km"]
     sel = band(trim, 10e3, 5e3)
-    trace(axs[2], trim, sel, "tab:green", "coning-trim15, 10-5 km:\na physical cone")
+    plot_tilt_trace(axs[2], trim, sel, "tab:green", "coning-trim15, 10-5 km:\na physical cone")
     fig.suptitle("Why the seed sees coning: with the printed sign pitch and yaw stiffness "
                  "differ, so a diagonal swing precesses")
     img_why = study.save(fig, "fig12-coning-explained.png")

@@ -7,7 +7,18 @@ and the measured effect of the modelling choices the seed leaves open.
 from __future__ import annotations
 
 import numpy as np
-from _paper import COLOR, FORMS, LABEL, LIGHT, Row, fmt_km, pyplot, standalone, tilt_deg
+from _paper import (
+    COLOR,
+    FORMS,
+    LABEL,
+    LIGHT,
+    Row,
+    fmt_km,
+    plot_tilt_trace,
+    pyplot,
+    standalone,
+    tilt_deg,
+)
 
 #: What the gust presets assume (the seed gives no shape or duration): a 10 s 1-cosine.
 SHAPES = {
@@ -46,12 +57,7 @@ def _trace_figure(study, runs, title, name):
     for ax, f in zip(axs, FORMS):
         t = runs[f]
         sel = (t.altitude_m <= 20000.0) & (t.altitude_m >= 15000.0)
-        length = t.payload_to_cg_m + t.canopy_to_cg_m
-        ax.plot(np.degrees((t.canopy_east_m - t.payload_east_m) / length)[sel],
-                np.degrees((t.canopy_north_m - t.payload_north_m) / length)[sel],
-                color=COLOR[f], lw=0.6)
-        ax.set(title=LABEL[f], xlabel="axis tilt east [deg]", ylabel="axis tilt north [deg]")
-        ax.set_aspect("equal", adjustable="datalim")
+        plot_tilt_trace(ax, t, sel, COLOR[f], LABEL[f])
     fig.suptitle(title)
     return study.save(fig, name)
 
