@@ -162,6 +162,10 @@ def main() -> None:
     print(f"throughput: {ours / base:.1f}x the straightforward writer (target >= 3x)")
     print(f"write time / simulation wall time: {write / sim:.2f} (target < 1); "
           f"/ simulated time: {write / traj.time_s[-1]:.1e}")
+    ok = ours / base >= 3.0 and write / sim < 1.0
+    print(f"{'PASS' if ok else 'FAIL'} (targets: >= 3x the straightforward writer, "
+          "write time < simulation wall time)")
+    raise SystemExit(0 if ok else 1)
 
 
 if __name__ == "__main__":

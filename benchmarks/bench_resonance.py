@@ -42,6 +42,7 @@ def double_loop(case, ins):
 
 
 def main() -> None:
+    ok = True
     for preset in ("droptest-ringsail", "msl-mars"):
         case = chuteviz.load_case(preset)
         ins = resonance_inputs(case)
@@ -58,6 +59,9 @@ def main() -> None:
         np.testing.assert_allclose(rm.values, re_loop, rtol=1e-12, equal_nan=True)
         print(f"{preset} ({case.planet}): two {N}x{N} maps in {vec * 1e3:.1f} ms "
               f"(target < 2 s); double loop {loop:.2f} s; speed-up {loop / vec:.0f}x")
+        ok &= vec < 2.0
+    print(f"{'PASS' if ok else 'FAIL'} (target: both maps of each case in < 2 s)")
+    raise SystemExit(0 if ok else 1)
 
 
 if __name__ == "__main__":

@@ -154,6 +154,9 @@ def main() -> None:
           f"{max(ref_times):.3f} s")
     if rel > 1e-3:
         raise SystemExit("FAIL: trajectories disagree")
+    ok = reference / product >= 30.0
+    print(f"{'PASS' if ok else 'FAIL'} (target: >= 30x the solve_ivp reference)")
+    raise SystemExit(0 if ok else 1)
 
 
 if __name__ == "__main__":

@@ -112,6 +112,10 @@ def main() -> None:
     how = "all samples" if rows == n else f"{rows} samples, scaled to {n}"
     print(f"row-by-row rr.log baseline     {base * 1e3:8.0f} ms ({how})")
     print(f"speed-up over row-by-row: {base / replay_build:.0f}x (target >= 50x)")
+    ok = replay_build / read < 2.0 and base / replay_build >= 50.0
+    print(f"{'PASS' if ok else 'FAIL'} (targets: replay build < 2x the MCAP read, >= 50x "
+          "row-by-row)")
+    raise SystemExit(0 if ok else 1)
 
 
 if __name__ == "__main__":

@@ -659,48 +659,12 @@ def load_case(spec: str | Path, overrides: dict[str, Any] | list[str] | None = N
 
 
 # ------------------------------------------------------------------------------------------
-# TOML output (the subset cases use)
+# TOML output
 # ------------------------------------------------------------------------------------------
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        if math.isnan(v):
-            return "nan"
-        return repr(v)
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
 def dumps_toml(data: dict) -> str:
-    """Write nested dicts of scalars, arrays and arrays of tables as TOML."""
-    lines: list[str] = []
+    """Nested dicts of scalars, arrays and arrays of tables as TOML (``tomli_w``: every string
+    escaped as TOML requires, so a multi-line description reads back unchanged)."""
+    import tomli_w
 
-    def emit(table: dict, prefix: str):
-        scalars = {k: v for k, v in table.items()
-                   if not isinstance(v, dict)
-                   and not (isinstance(v, list) and v and all(isinstance(x, dict) for x in v))}
-        for k, v in scalars.items():
-            lines.append(f"{k} = {_toml_value(v)}")
-        for k, v in table.items():
-            name = f"{prefix}{k}"
-            if isinstance(v, dict):
-                lines.append("")
-                lines.append(f"[{name}]")
-                emit(v, name + ".")
-            elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
-                for item in v:
-                    lines.append("")
-                    lines.append(f"[[{name}]]")
-                    emit(item, name + ".")
-
-    emit(data, "")
-    return "\n".join(lines).strip() + "\n"
+    return tomli_w.dumps(data)

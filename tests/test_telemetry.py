@@ -261,8 +261,8 @@ def test_sigkill_mid_run_leaves_a_readable_truncated_log(tmp_path):
     proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL
 
-    r = cli("info", str(path))
-    assert r.returncode == 0 and "TRUNCATED" in r.stdout, r.stdout + r.stderr
+    r = cli("info", str(path))   # exit 3: truncated (docs/telemetry.md)
+    assert r.returncode == 3 and "TRUNCATED" in r.stdout, r.stdout + r.stderr
     back = telemetry.read_mcap(path)
     assert back.termination == "truncated" and len(back) > 1000
     # what survived is exactly the start of the same run (the simulation is deterministic)
@@ -333,8 +333,9 @@ def test_bad_files_give_one_line_and_exit_2(tmp_path, make, words):
     r = cli("info", str(path))
     if words in ("not an MCAP file", "the file is empty"):
         assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
-    else:
-        assert r.returncode == 0, r.stderr
+    else:   # 0 whole, 3 truncated, 4 damaged: each is described, none is an error
+        assert r.returncode in (0, 3, 4), r.stderr
+        assert (r.returncode == 0) == ("complete)" in r.stdout.splitlines()[0]), r.stdout
         topic = "/camera" if words == "no chuteviz telemetry" else "/chute/attitude"
         assert topic in r.stdout
 
@@ -425,3 +426,57 @@ def test_a_v1_log_reads_with_the_renamed_field_under_its_v2_name():
     assert log.termination == "max_time"
     assert "schema chuteviz.v1" in telemetry.info(REPO / "tests" / "data" /
                                                  "v1-droptest-1s.mcap").format()
+
+
+def test_tf_from_a_standard_encoder_omitting_zero_fields(tmp_path):
+    """The official foxglove FrameTransforms class omits zero fields (proto3): a log whose /tf
+    was re-encoded by it reads back the same poses, with zeros, not NaN (exact)."""
+    from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    src, dst = tmp_path / "ours.mcap", tmp_path / "foxglove.mcap"
+    traj = chuteviz.simulate(load_case("pitch-10", SHORT), sinks=[telemetry.McapWriter(src)])
+    shorter = 0
+    with open(src, "rb") as f, open(dst, "wb") as g:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(g)
+        w.start(reader.get_header().profile, "standard-encoder test")
+        sids = {sid: w.register_schema(s.name, s.encoding, s.data)
+                for sid, s in summary.schemas.items()}
+        cids = {cid: w.register_channel(c.topic, c.message_encoding, sids[c.schema_id])
+                for cid, c in summary.channels.items()}
+        for att in reader.iter_attachments():
+            w.add_attachment(att.create_time, att.log_time, att.name, att.media_type, att.data)
+        for meta in reader.iter_metadata():
+            w.add_metadata(meta.name, meta.metadata)
+        for _schema, channel, message in reader.iter_messages():
+            data = message.data
+            if channel.topic == "/tf":
+                msg = FrameTransforms()
+                msg.ParseFromString(data)
+                data = msg.SerializeToString()
+                shorter += len(data) < len(message.data)
+            w.add_message(cids[channel.id], message.log_time, data, message.publish_time)
+        w.finish()
+    assert shorter > 0   # the standard encoder did omit fields
+    back = telemetry.read_mcap(dst)
+    for col in ("payload_east_m", "payload_north_m", "canopy_east_m", "quat_x", "quat_y",
+                "quat_z", "quat_w"):
+        assert np.all(np.isfinite(back[col])), col
+        np.testing.assert_array_equal(back[col], traj[col], err_msg=col)
+
+
+def test_a_description_needing_toml_escapes_survives_the_log(tmp_path):
+    """A case whose description has newlines, quotes, a backslash, a tab and a control
+    character is stored in the log and read back equal (TOML escapes by tomli_w)."""
+    import dataclasses
+
+    case = dataclasses.replace(load_case("pitch-10", SHORT),
+                               description='two\nlines, "quoted" \\ back\tslash \x01 θ')
+    path = tmp_path / "described.mcap"
+    chuteviz.simulate(case, sinks=[telemetry.McapWriter(path)])
+    assert telemetry.read_mcap(path).case == case
+    r = cli("info", str(path))
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr

@@ -610,9 +610,12 @@ def _band_min(h, zeta, top, bottom):
 
 
 def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m: Altitudes = None,
-                  band_m: tuple[float, float] | None = None, workers: int = 1) -> StabilityMap:
+                  band_m: tuple[float, float] | None = None, workers: int = 1,
+                  progress=None) -> StabilityMap:
     """The minimum damping ratio in an altitude band and the altitude where an eigenvalue
-    first crosses into the right half plane, over a grid of two numeric case keys."""
+    first crosses into the right half plane, over a grid of two numeric case keys.
+
+    ``progress(done, total)`` is called as cells finish (in order)."""
     h = altitude_grid(case, altitudes_m)
     if x.key == y.key:
         raise StabilityError(f"map axes: the two axes are the same key ({x.key})")
@@ -627,13 +630,23 @@ def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m: Altitudes = N
     tol = _neutral_tol(case)
     jobs = [(case, {x.key: float(xv), y.key: float(yv)}, h, tol)
             for yv in y.values for xv in x.values]
+
+    def collect(cells):
+        out = []
+        for r in cells:
+            out.append(r)
+            if progress is not None:
+                progress(len(out), len(jobs))
+        return out
+
     if workers > 1:
         from chuteviz.simulation.pool import process_pool
 
         with process_pool(workers, functools.partial(_map_cell, jobs[0])) as pool:
-            results = list(pool.map(_map_cell, jobs, chunksize=max(1, len(jobs) // (8 * workers))))
+            results = collect(pool.map(_map_cell, jobs,
+                                        chunksize=max(1, len(jobs) // (32 * workers))))
     else:
-        results = [_map_cell(j) for j in jobs]
+        results = collect(map(_map_cell, jobs))
     ny, nx = len(y.values), len(x.values)
     zmin = np.full((ny, nx), np.nan)
     zalt = np.full((ny, nx), np.nan)

@@ -20,7 +20,7 @@ def run_demo(recordings: str | Path = "recordings", viewer: bool = True,
     recordings are replaced only with ``overwrite`` (``--force``).
     """
     from chuteviz import telemetry
-    from chuteviz.cli.format import format_summary
+    from chuteviz.cli.format import compile_kernels, format_summary
     from chuteviz.viewer import has_display, render, replay, vulkan_available
     from chuteviz.viewer.app import interesting_time
 
@@ -30,6 +30,7 @@ def run_demo(recordings: str | Path = "recordings", viewer: bool = True,
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Path] = {}
     trajs = []
+    compile_kernels()
     for name in DEMO_CASES:
         path = out / f"{name}.mcap"
         traj = simulate(load_case(name), sinks=[telemetry.McapWriter(path, overwrite=True)])
@@ -51,7 +52,10 @@ def run_demo(recordings: str | Path = "recordings", viewer: bool = True,
             written[f"{name}.png"] = png
             line += f" and {png}"
         print(line)
-    print(f"open a recording with: rerun {out / 'coning-trim15.rrd'}")
-    if not can_render:
+    if can_render:
+        print(f"no display here: the PNGs above are the replays; to interact, serve one to a "
+              f"browser with: chuteviz view {out / 'coning-trim15.mcap'} --serve-web")
+    else:
         print("(no Vulkan driver, so no PNGs: apt-get install -y mesa-vulkan-drivers)")
+    print(f"on a machine with a display, open a recording with: rerun {out / 'coning-trim15.rrd'}")
     return written

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
+import threading
 import time
 from typing import TYPE_CHECKING
 
@@ -12,53 +14,38 @@ if TYPE_CHECKING:  # annotations only: importing them would load the kernel at s
     from chuteviz.studies.run import SweepProgress
 
 
-def _fmt_angle(v: float) -> str:
-    if math.isnan(v):
-        return "n/a (no samples)"
-    if abs(v) < 1e-3:
-        return "< 0.001 deg"
-    return f"{v:.3g} deg"
-
-
-def _fmt_duration(seconds: float) -> str:
-    m, s = divmod(seconds, 60.0)
-    return f"{seconds:.1f} s ({int(m)} min {s:04.1f} s)"
-
-
 def format_summary(traj: Trajectory) -> str:
-    """The run summary printed by ``chuteviz simulate``."""
-    s = traj.summary()
-    case = traj.case
-    lines = [f"{case.name} ({traj.equations} equations, {case.planet}, "
-             f"{len(traj)} samples at {case.solver.output_rate_hz:g} Hz)"]
-    if s.termination == "impact":
-        lines.append(f"  descent time            {_fmt_duration(s.descent_time_s)}")
-        lines.append(f"  impact speed            {s.impact_speed_m_s:.2f} m/s "
-                     f"(descent rate {s.impact_descent_rate_m_s:.2f} m/s)")
-    else:
-        lines.append(f"  DID NOT LAND within solver.max_time_s = {case.solver.max_time_s:g} s; "
-                     f"last altitude {traj.altitude_m[-1]:.0f} m")
-    for i, (top, bot, v) in enumerate(s.max_alpha_by_band_deg):
-        label = "  max total AoA" if i == 0 else "               "
-        lines.append(f"{label} {top / 1e3:2.0f}-{bot / 1e3:<2.0f} km  {_fmt_angle(v)}")
-    if math.isnan(s.settle_altitude_m):
-        settle = "never for 60 s"
-    else:
-        settle = f"from {s.settle_altitude_m / 1e3:.2f} km (for 60 s or more)"
-    lines.append(f"  rates < {s.settle_threshold_deg_s:g} deg/s      {settle}")
-    import numpy as np
+    """The run summary printed by ``chuteviz simulate``: ``str(traj.summary())``."""
+    return str(traj.summary())
 
-    fn = traj.natural_frequency_hz
-    undefined = float(np.mean(~np.isfinite(fn))) if len(fn) else 0.0
-    if undefined > 0:
-        lines.append(f"  resonance channel       f_n undefined at {100 * undefined:.0f} % of the "
-                     "samples (the IV.B restoring moment is negative; chuteviz resonance "
-                     "explains)")
-    st = traj.solver
-    if st is not None:
-        lines.append(f"  solver                  {st.steps} steps ({st.rejected_steps} rejected), "
-                     f"{st.rhs_evaluations} RHS evaluations, {st.wall_time_s:.2f} s")
-    return "\n".join(lines)
+
+@contextlib.contextmanager
+def notice_if_slow(message: str, after_s: float = 1.0):
+    """Print ``message`` on stderr if the block is still running after ``after_s`` (the
+    numba compilation of a first run: nothing to say when the cache is warm)."""
+    done = threading.Event()
+
+    def say():
+        if not done.wait(after_s):
+            sys.stderr.write(message + "\n")
+            sys.stderr.flush()
+
+    thread = threading.Thread(target=say, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()   # no thread left behind (the worker pools fork only a single thread)
+
+
+def compile_kernels() -> None:
+    """Compile (or load from numba's cache) the integrator, saying so when it is slow."""
+    from chuteviz.simulation import ensure_compiled
+
+    with notice_if_slow("compiling the integrator with numba (first run only, about 15 s; "
+                        "later runs load it from the cache) ..."):
+        ensure_compiled()
 
 
 class ProgressPrinter:

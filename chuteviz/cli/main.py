@@ -14,8 +14,12 @@ from typing import Sequence
 
 from chuteviz import __version__
 from chuteviz.case import EQUATION_FORMS, load_case, preset_names
-from chuteviz.cli.format import ProgressPrinter, format_summary
+from chuteviz.cli.format import ProgressPrinter, compile_kernels, format_summary
 from chuteviz.errors import ChutevizError, OutputExistsError
+
+#: ``chuteviz info`` exit codes for a log it could read but that is not whole (2 is an error).
+EXIT_TRUNCATED = 3
+EXIT_DAMAGED = 4
 
 
 def cmd_cases(args) -> int:
@@ -54,6 +58,7 @@ def cmd_simulate(args) -> int:
             extra[f"source/{Path(args.case).name}"] = Path(args.case).read_bytes()
         sinks.append(McapWriter(args.output, overwrite=args.force,
                                 compression=args.compression, attachments=extra))
+    compile_kernels()
     traj = simulate(case, sinks=sinks)
     print(format_summary(traj))
     if args.output:
@@ -133,7 +138,9 @@ def cmd_resonance(args) -> int:
         if args.set or args.equations:
             raise ChutevizError("--set and --equations apply to cases, not to a recorded log")
     else:
-        traj = simulate(load_case(args.source, overrides=args.set, equations=args.equations))
+        case = load_case(args.source, overrides=args.set, equations=args.equations)
+        compile_kernels()
+        traj = simulate(case)
     report = ra.analyse(traj, strouhal=args.strouhal,
                         thresholds_pct=args.band or None, source=args.source)
     print(f"{traj.case.name}: vortex-shedding resonance, St = {report.inputs.strouhal:g}, "
@@ -142,8 +149,11 @@ def cmd_resonance(args) -> int:
         print(f"  {line}")
     if args.output:
         files = write_outputs(report, traj, args.output, overwrite=args.force)
-        print(f"  wrote {len(files)} files to {args.output} (report.md, CSV tables, figures, "
-              "resonance.rrd)")
+        pngs = [k for k in files if k.endswith("_png")]
+        print(f"  wrote {len(files)} files to {args.output} (report.md, CSV tables, "
+              + (f"{len(pngs)} figures, " if pngs else "") + "resonance.rrd)")
+        if not pngs:
+            print("  no figures: matplotlib is not installed (pip install -e '.[plots]')")
     return 0
 
 
@@ -181,6 +191,7 @@ def cmd_sweep(args) -> int:
         _warn_dask(args.dask)
     where = f"Dask scheduler {args.dask}" if args.dask else f"{workers} local worker(s)"
     print(f"{spec.name}: {spec.n_cases} cases on {where} -> {args.output}", flush=True)
+    compile_kernels()
     try:
         res = run_sweep(spec, args.output, workers=workers, dask=args.dask,
                         save_mcap=True if args.save_mcap else None, force=args.force,
@@ -221,7 +232,15 @@ def cmd_stability(args) -> int:
         t0 = time.perf_counter()
         if args.workers is not None and args.workers < 1:
             raise ChutevizError(f"--workers: must be at least 1 (got {args.workers})")
-        smap = st.stability_map(case, x, y, altitudes, band, workers=args.workers or 1)
+        from chuteviz.simulation.pool import available_cpus
+        from chuteviz.studies.run import SweepProgress
+
+        workers = args.workers or available_cpus()
+        show = ProgressPrinter()
+        smap = st.stability_map(case, x, y, altitudes, band, workers=workers,
+                                progress=lambda done, total: show(SweepProgress(
+                                    f"{case.name} map", total, done, 0, 0,
+                                    time.perf_counter() - t0, final=done == total)))
         wall = time.perf_counter() - t0
         cross = smap.crossing_altitude_m
         print(f"{case.name}: stability map {x.key} x {y.key}, {cross.size} cells x "
@@ -242,6 +261,7 @@ def cmd_stability(args) -> int:
     if args.output:
         from chuteviz.simulation import simulate
 
+        compile_kernels()
         traj = simulate(case)
         files = sa.write_profile_outputs(profile, traj, args.output, overwrite=args.force)
         print(f"  wrote {', '.join(p.name for p in files.values())} to {args.output}")
@@ -251,8 +271,9 @@ def cmd_stability(args) -> int:
 def cmd_info(args) -> int:
     from chuteviz.telemetry import info
 
-    print(info(args.file).format())
-    return 0
+    log = info(args.file)
+    print(log.format())
+    return 0 if log.complete else EXIT_DAMAGED if log.damaged else EXIT_TRUNCATED
 
 
 def cmd_export(args) -> int:
@@ -378,7 +399,7 @@ def _add_stability(sub) -> None:
                    help="altitude band of the map's least damping ratio (default: all)")
     p.add_argument("--altitudes-km", metavar="START:STOP:N",
                    help="altitude grid (default 0:80:161)")
-    p.add_argument("--workers", type=int, metavar="N", help="processes for --map (default 1)")
+    p.add_argument("--workers", type=int, metavar="N", help="processes for --map (default: every CPU this process may use)")
     _case_options(p)
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_stability)
@@ -388,6 +409,8 @@ def _add_info(sub) -> None:
     p = sub.add_parser("info", help="what an MCAP log holds: channels, counts, duration, case, "
                                     "complete or truncated")
     p.add_argument("file", help="a chuteviz .mcap log")
+    p.epilog = (f"exit status: 0 complete, {EXIT_TRUNCATED} truncated (every whole chunk is "
+                f"readable), {EXIT_DAMAGED} damaged (corrupt records skipped), 2 not readable")
     p.set_defaults(func=cmd_info)
 
 

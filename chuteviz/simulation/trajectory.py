@@ -20,6 +20,7 @@ Frames
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -84,9 +85,22 @@ class SolverStats:
     method: str = "Dormand-Prince 5(4), dense output"
 
 
+def _fmt_angle(v: float) -> str:
+    if math.isnan(v):
+        return "n/a (no samples)"
+    if abs(v) < 1e-3:
+        return "< 0.001 deg"
+    return f"{v:.3g} deg"
+
+
+def _fmt_duration(seconds: float) -> str:
+    m, s = divmod(seconds, 60.0)
+    return f"{seconds:.1f} s ({int(m)} min {s:04.1f} s)"
+
+
 @dataclass(frozen=True)
 class RunSummary:
-    """The numbers ``chuteviz simulate`` prints."""
+    """The numbers ``chuteviz simulate`` prints; ``str(summary)`` is that text."""
 
     descent_time_s: float
     impact_speed_m_s: float
@@ -95,6 +109,37 @@ class RunSummary:
     settle_altitude_m: float
     settle_threshold_deg_s: float
     termination: str
+    header: str = ""                       # case, equations, planet, samples and rate
+    last_altitude_m: float = float("nan")
+    max_time_s: float = float("nan")
+    undefined_fn_fraction: float = 0.0     # samples where the IV.B f_n is not defined
+    solver: SolverStats | None = None
+
+    def __str__(self) -> str:
+        lines = [self.header] if self.header else []
+        if self.termination == "impact":
+            lines.append(f"  descent time            {_fmt_duration(self.descent_time_s)}")
+            lines.append(f"  impact speed            {self.impact_speed_m_s:.2f} m/s "
+                         f"(descent rate {self.impact_descent_rate_m_s:.2f} m/s)")
+        else:
+            lines.append(f"  DID NOT LAND within solver.max_time_s = {self.max_time_s:g} s; "
+                         f"last altitude {self.last_altitude_m:.0f} m")
+        for i, (top, bot, v) in enumerate(self.max_alpha_by_band_deg):
+            label = "  max total AoA" if i == 0 else "               "
+            lines.append(f"{label} {top / 1e3:2.0f}-{bot / 1e3:<2.0f} km  {_fmt_angle(v)}")
+        settle = ("never for 60 s" if math.isnan(self.settle_altitude_m) else
+                  f"from {self.settle_altitude_m / 1e3:.2f} km (for 60 s or more)")
+        lines.append(f"  rates < {self.settle_threshold_deg_s:g} deg/s      {settle}")
+        if self.undefined_fn_fraction > 0:
+            lines.append(f"  resonance channel       f_n undefined at "
+                         f"{100 * self.undefined_fn_fraction:.0f} % of the samples (the IV.B "
+                         "restoring moment is negative; chuteviz resonance explains)")
+        st = self.solver
+        if st is not None:
+            lines.append(f"  solver                  {st.steps} steps ({st.rejected_steps} "
+                         f"rejected), {st.rhs_evaluations} RHS evaluations, "
+                         f"{st.wall_time_s:.2f} s")
+        return "\n".join(lines)
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,6 +206,7 @@ class Trajectory:
     def summary(self, settle_threshold_deg_s: float = 0.1) -> RunSummary:
         """Descent time, impact speed, band maxima of alpha_tot and the settle altitude."""
         h = self.columns["altitude_m"]
+        fn = self.columns["natural_frequency_hz"]
         alpha_deg = np.degrees(self.columns["total_angle_of_attack_rad"])
         bands = tuple((b.top_m, b.bottom_m,
                        metrics.band_maximum(h, alpha_deg, b.top_m, b.bottom_m))
@@ -175,4 +221,10 @@ class Trajectory:
                 settle_threshold_deg_s),
             settle_threshold_deg_s=settle_threshold_deg_s,
             termination=self.termination,
+            header=(f"{self.case.name} ({self.equations} equations, {self.case.planet}, "
+                    f"{len(self)} samples at {self.case.solver.output_rate_hz:g} Hz)"),
+            last_altitude_m=float(h[-1]),
+            max_time_s=self.case.solver.max_time_s,
+            undefined_fn_fraction=float(np.mean(~np.isfinite(fn))) if len(fn) else 0.0,
+            solver=self.solver,
         )

@@ -381,6 +381,10 @@ def decode_frame_transforms(buf, offs, lens, names, name_lens, out):  # noqa: C9
                     r_off, r_len = q, flen
                 q += flen
             if frame >= 0:
+                # proto3: a field a standard encoder omits is zero; a frame that is not in
+                # the message at all stays NaN (the caller pre-fills NaN)
+                for k in range(7):
+                    out[7 * frame + k, i] = 0.0
                 if t_off >= 0 and not _decode_fields(buf, t_off, t_off + t_len, xyz,
                                                      7 * frame, out, i):
                     return i
