@@ -1,10 +1,17 @@
-"""Regenerate the README screenshots (docs/images/).
+"""Regenerate the viewer screenshots in docs/images/.
 
-    python examples/make_screenshots.py [-o DIR]
+    python examples/make_screenshots.py [-o DIR] [--only NAME ...]
 
-Simulates pitch-10 (planar pitching) and coning-trim15 (steady coning), writes each run's
-MCAP log and replay recording, and renders the whole layout headlessly. Needs a Vulkan
-driver; on a machine without a GPU: apt-get install -y mesa-vulkan-drivers.
+Each picture is a replay rendered headlessly at the moment chuteviz picks for it (the
+largest swing, or the completed cone), after the recording has fully loaded, so the same
+code gives the same pictures:
+
+* ``pitch-10.png``: planar pitching (one run), and ``pitch-10-flight_state.png``, its second tab;
+* ``coning-trim15.png``: steady coning, the ring seen from above;
+* ``equation-forms.png``: pitch-10 under the consistent and the printed Q equation, compared;
+* ``payload-mass-sweep.png``: five payload masses from a 10 deg pitch offset, as a sweep view.
+
+Needs a Vulkan driver; on a machine without a GPU: apt-get install -y mesa-vulkan-drivers.
 """
 
 import argparse
@@ -13,31 +20,55 @@ from pathlib import Path
 
 import chuteviz
 from chuteviz import telemetry, viewer
+from chuteviz.viewer import app
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "images"
-SHOTS = {"pitch-10": 61.0, "coning-trim15": 1500.0}  # case -> simulation time to show [s]
+WIDTH_PX = 1440   # keep the repository light
+
+
+def _cases():
+    mass = [chuteviz.load_case("pitch-10", {"payload.mass_kg": m, "name": f"mass-{k:05d}"})
+            for k, m in enumerate((500.0, 1000.0, 1500.0, 2000.0, 2500.0))]
+    return {
+        "pitch-10": ([chuteviz.load_case("pitch-10")], True),
+        "coning-trim15": ([chuteviz.load_case("coning-trim15")], False),
+        "equation-forms": ([chuteviz.load_case("pitch-10"),
+                            chuteviz.load_case("pitch-10", equations="as-published")], False),
+        "payload-mass-sweep": (mass, False),
+    }
+
+
+def _shrink(png: Path) -> None:
+    try:
+        from PIL import Image
+    except ImportError:
+        return
+    im = Image.open(png)
+    im.resize((WIDTH_PX, round(WIDTH_PX * im.height / im.width)), Image.LANCZOS).save(
+        png, optimize=True)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-o", "--output", type=Path, default=OUT)
-    out = ap.parse_args().output
-    out.mkdir(parents=True, exist_ok=True)
+    ap.add_argument("--only", nargs="+", metavar="NAME", help="just these pictures")
+    args = ap.parse_args()
+    args.output.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp())
-    for name, at in SHOTS.items():
-        log = work / f"{name}.mcap"
-        chuteviz.simulate(chuteviz.load_case(name), sinks=[telemetry.McapWriter(log)])
-        rrd = viewer.replay([log], output=work / f"{name}.rrd").rrd
-        png = viewer.render(rrd, out / f"{name}.png", at_time_s=at).png
-        try:  # keep the repository light: 1440 px wide
-            from PIL import Image
-
-            im = Image.open(png)
-            im.resize((1440, round(1440 * im.height / im.width)), Image.LANCZOS).save(
-                png, optimize=True)
-        except ImportError:
-            pass
-        print(f"wrote {png}")
+    for name, (cases, all_tabs) in _cases().items():
+        if args.only and name not in args.only:
+            continue
+        logs = []
+        for k, case in enumerate(cases):
+            logs.append(work / f"{name}-{k}.mcap")
+            chuteviz.simulate(case, sinks=[telemetry.McapWriter(logs[-1])])
+        rrd = viewer.replay(logs, output=work / f"{name}.rrd").rrd
+        moment = app.interesting_time(app.scene(app.load_runs(logs)))
+        shot = viewer.render(rrd, args.output / f"{name}.png", at_time_s=moment,
+                             all_tabs=all_tabs)
+        for png in [shot.png, *shot.tabs.values()]:
+            _shrink(png)
+            print(f"wrote {png}")
 
 
 if __name__ == "__main__":

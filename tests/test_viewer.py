@@ -113,25 +113,76 @@ def _not_blank(png) -> tuple[float, float]:
     return float(a.std()), float(differs)
 
 
+def _colour_pixels(png, color, tol=28) -> int:
+    """Pixels within ``tol`` (per channel) of an RGB colour."""
+    from PIL import Image
+
+    a = np.asarray(Image.open(png).convert("RGB"), dtype=int)
+    return int(np.count_nonzero(np.all(np.abs(a - np.array(color)) <= tol, axis=-1)))
+
+
+def _group(view_name):
+    from chuteviz.viewer.blueprint import PLOTS
+
+    return next((g for g, title in PLOTS.items() if view_name.startswith(title)), None)
+
+
 @needs_vulkan
-def test_headless_viewer_shows_every_view_without_errors(logged, tmp_path):
-    """Mesa lavapipe + rerun.experimental.ViewerClient: every blueprint view is reported with
-    no visualiser errors, and each view's PNG has content (pixels that differ from the
-    background: > 0.3% of the image)."""
+def test_every_panel_of_both_tabs_has_its_data(logged, tmp_path):
+    """Mesa lavapipe + rerun.experimental.ViewerClient, both tabs (Replay, Flight state):
+    every view is reported with no visualiser errors; every time-series view draws each of
+    its quantities in that quantity's own colour (>= 40 pixels within 28 RGB levels of it),
+    and every spatial view has content (> 0.3 % of its pixels off the background)."""
+    from chuteviz.viewer.recording import SERIES
+
     _, logs = logged
     rrd = tmp_path / "cone.rrd"
     viewer.replay([logs["cone"]], output=rrd)
-    report = viewer.render(rrd, tmp_path / "all.png", at_time_s=120.0, view_dir=tmp_path / "views")
+    report = viewer.render(rrd, tmp_path / "all.png", at_time_s=120.0,
+                           view_dir=tmp_path / "views", all_tabs=True)
+    assert set(report.tabs) == {"Flight state"}
+    assert {v.tab for v in report.views} == {"Replay", "Flight state"}
     names = {v.name for v in report.views}
-    assert "System, moving with the CG [m]" in names
+    assert any(n.startswith("System, moving with the CG [m]: cone from above") for n in names)
     assert "Pitch θ (up) vs yaw φ (right) [deg]" in names
-    assert len(report.views) >= 12
+    assert len(report.views) >= 14
     for v in report.views:
         assert v.reports == [], (v.name, v.reports)
-        std, differs = _not_blank(v.png)
-        assert std > 3.0 and differs > 0.003, (v.name, std, differs)
-    std, differs = _not_blank(report.png)
-    assert differs > 0.02
+        assert v.png is not None, v.name
+        group = _group(v.name)
+        if v.view_class == "TimeSeries":
+            for g, qty, _, _, label, color in SERIES:
+                if g == group:
+                    assert _colour_pixels(v.png, color) >= 40, (v.name, label)
+        else:
+            std, differs = _not_blank(v.png)
+            assert std > 3.0 and differs > 0.003, (v.name, std, differs)
+
+
+@needs_vulkan
+def test_screenshot_of_several_runs_is_complete_and_the_same_every_time(logged, tmp_path):
+    """Two runs and a reconstruction: the picture waits for the whole recording, so two
+    renders (two viewer processes) are the same, pixel for pixel; the second run's series are
+    drawn in the shaded quantity colours and the reconstruction's points in the plain ones."""
+    from PIL import Image
+
+    from chuteviz.viewer.app import COMPARE_SHADES
+    from chuteviz.viewer.recording import PITCH, YAW, _shade
+
+    _, logs = logged
+    csv = REPO / "recordings" / "synthetic-reconstruction.csv"
+    rrd = tmp_path / "cmp.rrd"
+    viewer.replay([logs["cone"], logs["pitch"]], [csv], output=rrd)
+    shots = [viewer.render(rrd, tmp_path / f"shot{k}.png", at_time_s=60.0,
+                           view_dir=tmp_path / f"views{k}") for k in (1, 2)]
+    a, b = (np.asarray(Image.open(s.png).convert("RGB")) for s in shots)
+    assert a.shape == b.shape and np.array_equal(a, b)
+    transient = next(v for v in shots[0].views
+                     if v.name.startswith("Pitch θ, yaw φ, total AoA α_tot [deg], 0-"))
+    for color in (PITCH, YAW, _shade(PITCH, COMPARE_SHADES[1]), _shade(YAW, COMPARE_SHADES[1])):
+        assert _colour_pixels(transient.png, color, tol=20) >= 40, color
+    system = next(v for v in shots[0].views if v.name.startswith("System"))
+    assert "runs side by side" in system.name
 
 
 def test_overlay_of_two_runs_and_a_reconstruction(logged, tmp_path):
@@ -143,10 +194,10 @@ def test_overlay_of_two_runs_and_a_reconstruction(logged, tmp_path):
     r = cli("view", str(logs["pitch"]), str(logs["cone"]), "--overlay", str(csv), "-o", str(rrd))
     assert r.returncode == 0, r.stderr
     schema = str(RrdReader(str(rrd)).store().schema())
-    for path in ("/runs/pitch/angles/pitch_deg", "/runs/cone/angles/pitch_deg",
+    for path in ("/runs/01-pitch/angles/pitch_deg", "/runs/02-cone/angles/pitch_deg",
                  "/overlays/recon-synthetic_drop_test/angles/alpha_deg",
                  "/overlays/recon-synthetic_drop_test/airspeed/airspeed_m_s",
-                 "/system/cone/trace"):
+                 "/system/02-cone/trace"):
         assert path in schema, path
     store = RrdReader(str(rrd)).store().stream().collect()
     recon = viewer.load_reconstruction(csv)
@@ -219,7 +270,8 @@ def test_screenshot_and_live_streaming(logged, tmp_path):
             time.sleep(0.5)
         state = v.get_state()
         assert state.recordings, "the viewer received no recording"
-        assert any(view.name == "System, moving with the CG [m]" for view in state.views)
+        assert any(view.name.startswith("System, moving with the CG [m]")
+                   for view in state.views)
         v.quit()
     assert traj.termination == "impact"
 
@@ -234,6 +286,8 @@ def test_demo_writes_logs_recordings_and_pictures(tmp_path):
         if headless.vulkan_available():
             assert _not_blank(tmp_path / f"{name}.png")[1] > 0.02  # blank is ~0
     assert "open a recording with: rerun" in r.stdout
+    if headless.vulkan_available():   # no display here: the hint that works here comes first
+        assert "--serve-web" in r.stdout
 
 
 def test_synthetic_reconstruction_example_regenerates_the_sample(tmp_path):

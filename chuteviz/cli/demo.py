@@ -22,7 +22,7 @@ def run_demo(recordings: str | Path = "recordings", viewer: bool = True,
     from chuteviz import telemetry
     from chuteviz.cli.format import compile_kernels, format_summary
     from chuteviz.viewer import has_display, render, replay, vulkan_available
-    from chuteviz.viewer.app import interesting_time
+    from chuteviz.viewer.framing import interesting_time
 
     out = Path(recordings)
     claim_folder(out, [f"{n}.{ext}" for n in DEMO_CASES for ext in ("mcap", "rrd", "png")],

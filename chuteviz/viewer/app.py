@@ -15,12 +15,13 @@ import rerun as rr
 from chuteviz.errors import ChutevizError, OutputExistsError
 from chuteviz.outputs import atomic, claim
 from chuteviz.simulation.trajectory import Trajectory
-from chuteviz.viewer import headless
+from chuteviz.viewer import framing, headless, naming
 from chuteviz.viewer.blueprint import blueprint
+from chuteviz.viewer.geometry import decade_range
 from chuteviz.viewer.overlay import Reconstruction, load_reconstruction
 from chuteviz.viewer.recording import (
+    MARGIN_BAND_PCT,
     RUN_COLORS,
-    TRAIL_S,
     RunStyle,
     axis_tip_offset,
     log_legend,
@@ -32,13 +33,24 @@ from chuteviz.viewer.recording import (
     log_run_static,
     log_world_path,
     phase_limits,
+    plot_ranges,
     slug,
     unique_names,
     vertical_scale,
 )
 
 APPLICATION_ID = "chuteviz"
-OVERLAY_COLORS = ((255, 255, 255), (255, 240, 120), (150, 255, 255))
+OVERLAY_MARKERS = ("circle", "diamond", "square", "cross")
+#: More runs than this are a sweep: one colour per run, primary quantities only.
+COMPARE_MAX_RUNS = 4
+#: Brightness of the quantity colours of compared runs (the first brightest) and line widths.
+COMPARE_SHADES = (1.0, 0.6, 0.38, 0.8)
+COMPARE_WIDTHS = (2.0, 1.6, 1.3, 1.8)
+SWEEP_LEGEND_MAX_RUNS = 12
+SWEEP_3D_MAX = 8   # systems a sweep's System view shows side by side
+#: Anchors of the sweep colour scale (matplotlib's viridis at 0, 1/4, ..., 1, lightened for a
+#: dark background): the first run purple, the last yellow.
+SWEEP_SCALE = ((110, 60, 150), (70, 110, 180), (40, 160, 160), (110, 200, 100), (250, 230, 60))
 
 
 def load_runs(paths: Sequence[str | Path]) -> list[Trajectory]:
@@ -68,7 +80,15 @@ class Scene:
     vscale: float
     limits: dict
 
-    images: tuple = ()  # (entity path, title, png path) of images to show in a second tab
+    camera: framing.Camera
+    window_s: tuple[float, float]
+    y_ranges: dict       # plot group -> y range, whole descent (recording.plot_ranges)
+    window_ranges: dict  # the same over the transient window
+    sweep: bool = False
+    margin_clipped: float = 0.0   # the margin plot's top [%] when the data exceeds it
+    colour_key: str = ""   # a sweep's colour scale in words
+
+    images: tuple = ()  # (entity path, title, png path) of images to show in a further tab
     images_title: str = "Resonance maps"
     modes: tuple = ()  # (run name, columns from stability.modes_along) for the damping plot
 
@@ -77,12 +97,14 @@ class Scene:
                                  if any(g == grp for grp in _overlay_groups(r))]
                           for name, r in self.overlays}
         extra = ["airspeed"] if any("airspeed" in g for g in overlay_groups.values()) else []
-        extent = max((t.case.canopy.trailing_distance_m + 0.5 * t.case.canopy.diameter_m
-                      for _, t in self.runs), default=80.0)
         return blueprint([s.name for s, _ in self.runs], overlay_groups, self.vscale,
-                         self.limits, extent, extra_plots=extra,
+                         self.limits, self.camera, self.window_s, extra_plots=extra,
                          images=[(path, title) for path, title, _ in self.images],
-                         images_title=self.images_title, damping=bool(self.modes))
+                         images_title=self.images_title, damping=bool(self.modes),
+                         y_ranges=self.y_ranges, window_ranges=self.window_ranges,
+                         sweep=self.sweep, margin_clipped=self.margin_clipped,
+                         colour_key=self.colour_key,
+                         legend=not self.sweep or len(self.runs) <= SWEEP_LEGEND_MAX_RUNS)
 
 
 def _overlay_groups(recon: Reconstruction) -> list[str]:
@@ -91,19 +113,94 @@ def _overlay_groups(recon: Reconstruction) -> list[str]:
     return sorted({g for g, _, col, _, _ in OVERLAY_SERIES if col in recon.columns})
 
 
+def sweep_color(k: int, n: int) -> tuple[int, int, int]:
+    """Colour of run ``k`` of ``n`` on the sweep scale (first purple, last yellow)."""
+    x = k / max(n - 1, 1) * (len(SWEEP_SCALE) - 1)
+    i = min(int(x), len(SWEEP_SCALE) - 2)
+    f = x - i
+    return tuple(int(round((1 - f) * a + f * b)) for a, b in zip(SWEEP_SCALE[i], SWEEP_SCALE[i + 1]))
+
+
+MARGIN_AXIS_MAX_PCT = 500.0
+
+
+def _margin_range(trajs: Sequence[Trajectory]) -> tuple[float, float]:
+    """The margin plot's y range [%]: the data rounded out to 50 %, at least twice the band,
+    at most -100 to MARGIN_AXIS_MAX_PCT (a margin beyond +500 % is far from resonance)."""
+    m = np.concatenate([t.frequency_margin_pct for t in trajs])
+    m = m[np.isfinite(m)]
+    band = 2.0 * MARGIN_BAND_PCT
+    lo = min(-band, 50.0 * np.floor(m.min() / 50.0)) if m.size else -band
+    hi = max(band, 50.0 * np.ceil(m.max() / 50.0)) if m.size else band
+    return float(max(lo, -100.0)), float(min(hi, MARGIN_AXIS_MAX_PCT))
+
+
 def scene(trajs: Sequence[Trajectory], recons: Sequence[Reconstruction] = ()) -> Scene:
+    """What a recording of these runs (and reconstructions) holds: run names by what differs,
+    styles (compare or sweep), the transient window and the camera."""
     if not trajs:
         raise ChutevizError("nothing to view: give at least one .mcap log")
-    names = unique_names([t.case.name for t in trajs])
+    cases = [t.case for t in trajs]
+    labels = naming.run_labels(cases)
+    sweep = len(trajs) > COMPARE_MAX_RUNS
+    if sweep:   # in the order of what differs, so the colour scale reads as the sweep
+        keys = naming.differing_keys(cases)
+        order = sorted(range(len(trajs)), key=lambda i: naming.sort_key(cases[i], keys))
+        trajs, labels = [trajs[i] for i in order], [labels[i] for i in order]
     several = len(trajs) > 1
-    runs = [(RunStyle(n, RUN_COLORS[i % len(RUN_COLORS)], f" · {n}" if several else "",
-                      axis_tip_offset(t.case)), t)
-            for i, (n, t) in enumerate(zip(names, trajs))]
+    # several runs: numbered entity names, so that legends (sorted by entity) keep run order
+    names = unique_names([f"{i + 1:02d}-{label}" if several else label
+                          for i, label in enumerate(labels)])
+    extent = max(t.case.canopy.trailing_distance_m + 0.5 * t.case.canopy.diameter_m
+                 for t in trajs)
+    spacing = 1.9 * max(t.case.canopy.diameter_m * t.case.canopy.projected_diameter_ratio
+                        for t in trajs) + 8.0   # room for the names between the canopies
+    # side by side, not stacked: compared runs in a row, a sweep as a wall (rows by the
+    # first value that differs, columns by the rest)
+    tags = [(label, "") if several else ("", "") for label in labels]
+    in_3d = [True] * len(trajs)
+    row_names: list[str] = []
+    if sweep:   # one system per value of the first key that differs, named by it
+        parts = [naming.row_and_column(t.case, keys) for t in trajs]
+        row_names = list(dict.fromkeys(p[0] for p in parts))
+        step = -(-len(row_names) // SWEEP_3D_MAX)
+        shown = set(row_names[::step]) | {row_names[-1]}
+        seen: set[str] = set()
+        for i, p in enumerate(parts):
+            in_3d[i] = p[0] in shown and p[0] not in seen
+            seen.add(p[0])
+        tags = [(p[0], "") if show else ("", "") for p, show in zip(parts, in_3d)]
+    slots = np.cumsum(in_3d) - 1
+    offsets = framing.row_offsets([int(s) for s in slots], spacing)
+    key = (f"purple → yellow: {naming.span(row_names[0], row_names[-1])}"
+           if sweep and len(row_names) > 1 else "")
+    runs = []
+    for i, (n, label, t) in enumerate(zip(names, labels, trajs)):
+        k = i % len(COMPARE_SHADES)
+        color = sweep_color(i, len(trajs)) if sweep else RUN_COLORS[i % len(RUN_COLORS)]
+        runs.append((RunStyle(n, color, f" · {label}" if several else "", axis_tip_offset(t.case),
+                              shade=1.0 if sweep else COMPARE_SHADES[k],
+                              width=1.5 if sweep else COMPARE_WIDTHS[k], sweep=sweep,
+                              offset_m=offsets[i], label=label if several else "",
+                              band_colored=not several, tags=tags[i],
+                              text_labels=not sweep or i == 0, in_3d=in_3d[i]), t))
     onames = unique_names([f"recon-{slug(r.name)}" for r in recons])
     height = max(float(np.max(t.altitude_m) - np.min(t.altitude_m)) for t in trajs)
     width = max(float(max(np.ptp(t.cg_east_m), np.ptp(t.cg_north_m))) for t in trajs)
+    window = framing.common_window(trajs)
+    first_style, first = runs[0]
+    camera = (framing.row_camera([o for o, show in zip(offsets, in_3d) if show], extent)
+              if several else
+              framing.system_camera(first, first_style.tip_beyond_cp_m, extent,
+                                    framing.interesting_time(first, window)))
+    y_ranges = plot_ranges(runs, recons)
+    y_ranges["margin"] = decade_range(*_margin_range(trajs))
+    y_ranges["damping"] = (-1.05, 1.05)
+    top = max(float(np.nanmax(t.frequency_margin_pct, initial=-np.inf)) for t in trajs)
     return Scene(runs, list(zip(onames, recons)), vertical_scale(height, width),
-                 phase_limits(trajs, recons))
+                 phase_limits(trajs, recons, window), camera, window, y_ranges,
+                 plot_ranges(runs, recons, window), sweep,
+                 MARGIN_AXIS_MAX_PCT if top > MARGIN_AXIS_MAX_PCT else 0.0, key)
 
 
 def log_scene(rec: rr.RecordingStream, sc: Scene) -> None:
@@ -119,7 +216,7 @@ def log_scene(rec: rr.RecordingStream, sc: Scene) -> None:
     for path, _, png in sc.images:
         rec.log(path, rr.EncodedImage(path=str(png)), static=True)
     for i, (name, recon) in enumerate(sc.overlays):
-        log_overlay(rec, name, recon, OVERLAY_COLORS[i % len(OVERLAY_COLORS)])
+        log_overlay(rec, name, recon, OVERLAY_MARKERS[i % len(OVERLAY_MARKERS)])
     log_phase_grids(rec, sc.limits)
     log_legend(rec)
 
@@ -166,14 +263,10 @@ def write_rrd(sc: Scene, path: str | Path, *, overwrite: bool = True,
     return path
 
 
-def interesting_time(traj: Trajectory) -> float:
-    """A time worth showing in a still: the largest axis tilt once the trail is full."""
-    t = traj.time_s
-    sel = t >= min(TRAIL_S, t[-1])
-    if not np.any(sel):
-        return float(t[-1])
-    i = np.flatnonzero(sel)[np.argmax(traj.tilt_rad[sel])]
-    return float(t[i])
+def interesting_time(sc: Scene) -> float:
+    """The time a still of the scene shows: the first run's largest tilt in the transient
+    window, once its trail is full (:func:`framing.interesting_time`)."""
+    return framing.interesting_time(sc.runs[0][1], sc.window_s)
 
 
 @dataclass
@@ -269,7 +362,7 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
         claim([rrd], overwrite=overwrite)
     result.rrd = write_rrd(sc, rrd, overwrite=True)
     if screenshot is not None:
-        when = at_time_s if at_time_s is not None else interesting_time(sc.runs[0][1])
+        when = at_time_s if at_time_s is not None else interesting_time(sc)
         result.png = headless.render(result.rrd, screenshot, at_time_s=when).png
         result.message = f"wrote {result.rrd} and {result.png}"
     elif output is None:

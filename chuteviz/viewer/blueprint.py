@@ -6,6 +6,7 @@ from typing import Mapping, Sequence
 
 import rerun.blueprint as rrb
 
+from chuteviz.viewer.framing import Camera
 from chuteviz.viewer.recording import ALTITUDE, TIME, TRAIL_ALT_M, TRAIL_S
 
 #: (group, title) of every time-series view; units in the titles.
@@ -20,9 +21,13 @@ PLOTS = {
     "q": "Dynamic pressure [Pa]",
     "airspeed": "Airspeed [m/s]",
     "resonance": "Natural and shedding frequency f_n, f_PVS [Hz]",
-    "margin": "Frequency margin (f_PVS - f_n)/f_n [%], ±20% band",
+    "margin": "Frequency margin (f_PVS - f_n)/f_n [%], ±20 % band",
     "damping": "Linear-mode damping ratio ζ at the flight altitude (ζ = 0 marked; < 0 grows)",
 }
+#: Titles of a sweep view, which plots each group's primary quantity only.
+SWEEP_PLOTS = {"angles": "Total angle of attack α_tot [deg]",
+               "rates": "RSS angular rate [deg/s]",
+               "resonance": "Natural frequency f_n [Hz]"}
 
 
 def _history():
@@ -46,11 +51,15 @@ def _trail():
 
 
 def blueprint(runs: Sequence[str], overlays: Mapping[str, Sequence[str]], vscale: float,
-              limits: Mapping[str, tuple], system_extent_m: float,
+              limits: Mapping[str, tuple], camera: Camera, window_s: tuple[float, float],
               extra_plots: Sequence[str] = (),
               images: Sequence[tuple[str, str]] = (), images_title: str = "Resonance maps",
-              damping: bool = False) -> rrb.Blueprint:
-    """The chuteviz layout.
+              damping: bool = False, y_ranges: Mapping[str, tuple[float, float]] = {},
+              window_ranges: Mapping[str, tuple[float, float]] = {},
+              legend: bool = True, sweep: bool = False,
+              margin_clipped: float = 0.0, colour_key: str = "") -> rrb.Blueprint:
+    """The chuteviz layout: a "Replay" tab (3D, phase plots, the transient and the whole
+    descent) and a "Flight state" tab (one plot per quantity), plus the images' tab.
 
     Parameters
     ----------
@@ -58,19 +67,30 @@ def blueprint(runs: Sequence[str], overlays: Mapping[str, Sequence[str]], vscale
     overlays : reconstruction name -> plot groups it has
     vscale : the world view's vertical division factor
     limits : phase-plot ranges from :func:`recording.phase_limits`
-    system_extent_m : system size for the 3D camera
+    camera : the System view's eye (:mod:`chuteviz.viewer.framing`)
+    window_s : (start, end) [s] of the transient window
     extra_plots : further plot groups with data (e.g. "airspeed" when a reconstruction has it)
-    images : (entity path, title) of images (the resonance maps) for a second tab
+    images : (entity path, title) of images (the resonance maps) for a further tab
     images_title : that tab's name
     damping : add the plot of the linear modes' damping ratios (``chuteviz stability``)
+    y_ranges, window_ranges : y range of each plot group over the whole descent and over the
+        transient window (:func:`recording.plot_ranges`); a group without one autoscales
+    legend : show the plot legends (off for a sweep of many runs: the runs are named in 3D)
+    sweep : the runs of a sweep: titles name the primary quantities the plots then hold
+    margin_clipped : the margin plot's top [%] when the margin exceeds it (far from
+        resonance): said in its title
+    colour_key : a sweep's colour scale in words, added to the titles
     """
-    d = 1.6 * system_extent_m
+    titles = {**PLOTS, **(SWEEP_PLOTS if sweep else {})}
+    if margin_clipped:
+        titles["margin"] += f"; axis clipped at {margin_clipped:+.0f} %"
+    key = f"; {colour_key}" if colour_key else ""
     system = rrb.Spatial3DView(
-        name="System, moving with the CG [m]", origin="/system",
+        name=f"System, moving with the CG [m]: {camera.kind}{key}", origin="/system",
         overrides={f"/system/{r}/trace": _trail() for r in runs},
-        eye_controls=rrb.EyeControls3D(position=[-d, -0.8 * d, 0.45 * d],
-                                       look_target=[0, 0, 0.3 * system_extent_m],
-                                       eye_up=[0, 0, 1]))
+        eye_controls=rrb.EyeControls3D(position=list(camera.position),
+                                       look_target=list(camera.target),
+                                       eye_up=list(camera.up)))
     world = rrb.Spatial3DView(
         name=f"World: east, north [m]; up [m ÷ {vscale:g}]", origin="/world",
         overrides={f"/world/{r}/flown": _history() for r in runs})
@@ -84,38 +104,50 @@ def blueprint(runs: Sequence[str], overlays: Mapping[str, Sequence[str]], vscale
             visual_bounds=rrb.VisualBounds2D(x_range=[x0 - mx, x1 + mx],
                                              y_range=[y0 - my, y1 + my]),
             overrides={f"/phase/{plot}/{r}/trace": _history() for r in runs}))
+    t0, t1 = window_s
 
-    def plot(group, y_range=None):
+    def plot(group, window=False):
         contents = [f"/runs/{r}/{group}/**" for r in runs]
         contents += [f"/overlays/{o}/{group}/**" for o, groups in overlays.items()
                      if group in groups]
-        return rrb.TimeSeriesView(
-            name=PLOTS[group], origin="/", contents=contents,
-            plot_legend=rrb.PlotLegend(corner="RightTop", visible=True),
-            axis_y=rrb.ScalarAxis(range=y_range) if y_range else None,
+        # a legend of several runs' series would cover the transient: those two plots name
+        # their colours in /about and in the whole-descent plot below them
+        show_legend = legend and (not window or len(contents) == 1)
+        y_range = (window_ranges if window else y_ranges).get(group)
+        if window:
+            name = f"{titles[group]}, {t0:.0f}-{t1:.0f} s (the transient){key}"
+            start = rrb.TimeRangeBoundary.absolute(seconds=t0)
+            end = rrb.TimeRangeBoundary.absolute(seconds=t1)
+        else:
+            name = (titles[group] + (", whole descent" if group in ("angles", "rates") else "")
+                    + key)
             # the whole run (on either timeline); linking the axes to the time panel would
             # replace this with the panel's window around the cursor
-            axis_x=rrb.TimeAxis(view_range=rrb.TimeRange(
-                start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite())))
+            start = end = rrb.TimeRangeBoundary.infinite()
+        return rrb.TimeSeriesView(
+            name=name, origin="/", contents=contents,
+            plot_legend=rrb.PlotLegend(corner="RightTop", visible=show_legend),
+            axis_y=rrb.ScalarAxis(range=y_range) if y_range else None,
+            axis_x=rrb.TimeAxis(view_range=rrb.TimeRange(start=start, end=end)))
 
-    series = rrb.Vertical(
-        rrb.Horizontal(plot("altitude"), plot("mach")),
-        plot("angles"),
-        plot("rates"),
-        rrb.Horizontal(plot("cg"), plot("mass")),
-        rrb.Horizontal(plot("descent"), plot("q"), *[plot(g) for g in extra_plots]),
-        rrb.Horizontal(plot("resonance"), plot("margin", y_range=(-100.0, 100.0))),
-        *([plot("damping", y_range=(-1.05, 1.05))] if damping else []),
-        row_shares=[2, 3, 3, 2, 2, 2] + ([2] if damping else []))
+    # three plots, tall enough for their labels (rerun labels decades only)
+    series = rrb.Vertical(plot("angles", window=True), plot("rates", window=True),
+                          plot("angles"))
     left = rrb.Vertical(rrb.Horizontal(system, world, column_shares=[3, 2]),
                         rrb.Horizontal(*phase), row_shares=[3, 2])
-    main = rrb.Horizontal(left, series, column_shares=[5, 4], name="Replay")
+    replay = rrb.Horizontal(left, series, column_shares=[5, 4], name="Replay")
+    state = [plot(g) for g in ("altitude", "mach", "descent", "q", "cg", "mass", "rates",
+                               "resonance")]
+    state += [plot("margin"), *[plot(g) for g in extra_plots]]
+    if damping:
+        state.append(plot("damping"))
+    tabs = [replay, rrb.Grid(*state, grid_columns=3 if len(state) <= 9 else 4,
+                             name="Flight state")]
     if images:
-        maps = rrb.Grid(*[rrb.Spatial2DView(name=title, origin=path) for path, title in images],
-                        name=images_title)
-        main = rrb.Tabs(main, maps)
+        tabs.append(rrb.Grid(*[rrb.Spatial2DView(name=title, origin=path)
+                               for path, title in images], name=images_title))
     return rrb.Blueprint(
-        main,
+        rrb.Tabs(*tabs, active_tab=0),
         rrb.TimePanel(timeline=TIME, state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),

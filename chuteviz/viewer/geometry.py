@@ -86,6 +86,25 @@ def nice_step(span: float) -> float:
     return float(10 * p)
 
 
+def decade_range(lo: float, hi: float) -> tuple[float, float]:
+    """A plot's y range for data in [lo, hi], rounded out to the smallest power-of-ten step
+    that the data spans at most 10 times.
+
+    Rerun's plots label their grid at powers of ten only, and drop a step's labels when they
+    would be crowded: a range of +-8 in a 300 px panel shows a single "0" (16 steps of 1).
+    Rounded to +-10 it shows -10, 0 and 10; 0-80 km keeps its eight 10 km steps.
+    """
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return -1.0, 1.0
+    if hi - lo <= 1e-12 * max(abs(lo), abs(hi), 1.0):   # constant: a decade around it
+        s = 10.0 ** np.floor(np.log10(abs(lo))) if lo != 0 else 1.0
+        return float(lo - s), float(hi + s)
+    s = 10.0 ** np.ceil(np.log10((hi - lo) / 10.0) - 1e-9)
+    lo, hi = s * np.floor(lo / s + 1e-9), s * np.ceil(hi / s - 1e-9)
+    pad = 0.04 * (hi - lo)   # a label exactly on the edge is not drawn
+    return float(lo - pad), float(hi + pad)
+
+
 def grid_2d(x_lim: tuple[float, float], y_lim: tuple[float, float]):
     """Grid lines and their labels for a 2D phase plot (y up: returned with y negated, as the
     2D view draws +y downwards).

@@ -180,6 +180,7 @@ class ViewShot:
     view_class: str
     reports: list
     png: Path | None = None
+    tab: str = ""
 
 
 @dataclass
@@ -188,23 +189,73 @@ class RenderReport:
 
     png: Path
     views: list[ViewShot] = field(default_factory=list)
+    tabs: dict[str, Path] = field(default_factory=dict)   # tab name -> its PNG
+    settled_after: int = 0   # screenshots taken until two in a row were identical
+
+
+def _tabs(viewer):
+    """(blueprint, container path, [(tab path, tab name)]) of the layout's top Tabs."""
+    bp = viewer.get_blueprint()
+    entries = bp.blueprint
+    root = entries.get("/viewport", {}).get("ViewportBlueprint", {}).get("root_container")
+    key = f"/container/{root}"
+    box = entries.get(key, {}).get("ContainerBlueprint", {})
+    if box.get("container_kind") != "Tabs":
+        return bp, None, []
+    names = []
+    for child in box.get("contents", []):
+        item = entries.get("/" + child.lstrip("/"), {})
+        name = (item.get("ContainerBlueprint") or item.get("ViewBlueprint") or {}).get(
+            "display_name", child.rsplit("/", 1)[-1])
+        names.append((child, name))
+    return bp, key, names
+
+
+def _show_tab(viewer, bp, key, child) -> None:
+    entries = {k: dict(v) for k, v in bp.blueprint.items()}
+    entries[key] = {"ContainerBlueprint": {**entries[key]["ContainerBlueprint"],
+                                           "active_tab": child}}
+    viewer.set_blueprint(entries, store_id=bp.store_id)
+
+
+def _settled_shot(viewer, timeout_s: float = 90.0, min_shots: int = 3) -> tuple[bytes, int]:
+    """A screenshot once the picture has stopped changing: two in a row identical (data
+    loads and plots are computed lazily, in the background; a fixed wait catches them
+    half-drawn). Returns the PNG bytes and the number of shots it took."""
+    deadline = time.time() + timeout_s
+    last, n = None, 0
+    while True:
+        shot = viewer.take_screenshot()
+        n += 1
+        if shot == last and n >= min_shots:
+            return shot, n
+        if time.time() > deadline:
+            raise ChutevizError(f"the headless viewer's picture did not settle within "
+                                f"{timeout_s:g} s")
+        last = shot
+        time.sleep(0.5)
+
+
+def _safe(name: str) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in name).strip("_")[:60]
 
 
 def render(rrd: str | Path, png: str | Path, *, at_time_s: float | None = None,
-           view_dir: str | Path | None = None, settle_s: float = 4.0) -> RenderReport:
-    """Open a recording in a headless viewer and save a screenshot of the whole layout.
+           view_dir: str | Path | None = None, all_tabs: bool = False) -> RenderReport:
+    """Open a recording in a headless viewer and save a screenshot of the whole layout, once
+    the recording has loaded and the picture has settled (the same picture every time).
 
     Parameters
     ----------
     rrd, png : paths of the recording and the PNG to write
     at_time_s : sim_time to show (default: where the recording's time cursor starts)
     view_dir : also save one PNG per view here, named after the views
-    settle_s : seconds to let the data load and render (lavapipe is slow)
+    all_tabs : also save each further tab of the layout as ``<png stem>-<tab>.png``
 
     Raises
     ------
     ChutevizError
-        If no Vulkan driver is installed.
+        If no Vulkan driver is installed, or the picture does not settle.
     """
     if not vulkan_available():
         raise ChutevizError("headless rendering needs a Vulkan driver: "
@@ -219,22 +270,38 @@ def render(rrd: str | Path, png: str | Path, *, at_time_s: float | None = None,
     with ViewerClient.spawn(headless=True, port=free_port(), hide_welcome_screen=True,
                             executable_path=bound_executable()) as viewer:
         viewer.open(str(rrd))
-        deadline = time.time() + 60
-        while time.time() < deadline and getattr(viewer.get_state(), "loading", False):
+        deadline = time.time() + 120
+        while time.time() < deadline and viewer.get_state().loading:
             time.sleep(0.2)
         if at_time_s is not None:
             viewer.set_time("sim_time", duration=at_time_s, play_state="paused")
-        time.sleep(settle_s)
-        viewer.save_screenshot(str(png))
-        state = viewer.get_state()
-        for view in state.views:
-            shot = ViewShot(view.name, view.view_class, list(view.reports))
-            if view_dir is not None:
-                safe = "".join(ch if ch.isalnum() else "_" for ch in view.name).strip("_")
-                out = Path(view_dir).resolve() / f"{safe[:60]}.png"
-                out.parent.mkdir(parents=True, exist_ok=True)
-                viewer.save_screenshot(str(out), view.view_id)
-                shot.png = out
-            report.views.append(shot)
+        bp, key, tabs = _tabs(viewer)
+        seen: dict[str, ViewShot] = {}
+        shots = [("", png)]
+        if all_tabs and key is not None:
+            shots += [(child, png.with_name(f"{png.stem}-{_safe(name).lower()}.png"))
+                      for child, name in tabs[1:]]
+        for child, out in shots:
+            if child:
+                _show_tab(viewer, bp, key, child)
+            shot, n = _settled_shot(viewer)
+            report.settled_after = max(report.settled_after, n)
+            out.write_bytes(shot)
+            tab = next((name for c, name in tabs if c == child), tabs[0][1] if tabs else "")
+            if child:
+                report.tabs[tab] = out
+            for view in viewer.get_state().views:
+                vs = seen.setdefault(str(view.view_id), ViewShot(view.name, view.view_class, []))
+                if view_dir is None or vs.png is not None:
+                    vs.reports = vs.reports or list(view.reports)
+                    continue
+                target = Path(view_dir).resolve() / f"{len(seen):02d}-{_safe(view.name)}.png"
+                target.parent.mkdir(parents=True, exist_ok=True)
+                try:
+                    target.write_bytes(viewer.take_screenshot(view.view_id))
+                except ConnectionError:   # a view in a tab that is not showing
+                    continue
+                vs.png, vs.tab, vs.reports = target, tab, list(view.reports)
         viewer.quit()
+    report.views = list(seen.values())
     return report

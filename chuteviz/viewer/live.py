@@ -11,7 +11,7 @@ import rerun as rr
 
 from chuteviz.case import Case
 from chuteviz.simulation.trajectory import SampleBlock, Trajectory
-from chuteviz.viewer import headless
+from chuteviz.viewer import framing, headless
 from chuteviz.viewer.blueprint import blueprint
 from chuteviz.viewer.recording import (
     RUN_COLORS,
@@ -56,8 +56,12 @@ class RerunLiveSink:
         a = max(abs(ini.pitch_deg), abs(ini.yaw_deg), 5.0) * 1.3
         r = max(abs(ini.pitch_rate_deg_s), abs(ini.yaw_rate_deg_s), 5.0) * 1.3
         limits = {"angles": ((-a, a), (-a, a)), "rates": ((-r, r), (-r, r))}
-        bp = blueprint([self.style.name], {}, self.vscale, limits,
-                       case.canopy.trailing_distance_m + 0.5 * case.canopy.diameter_m)
+        extent = case.canopy.trailing_distance_m + 0.5 * case.canopy.diameter_m
+        d = 1.7 * extent   # nothing flown yet: the default side-on camera, the first 5 minutes
+        camera = framing.Camera((d, -0.3 * d, 0.55 * extent), (0.0, 0.0, 0.4 * extent),
+                                (0.0, 0.0, 1.0), "side-on")
+        bp = blueprint([self.style.name], {}, self.vscale, limits, camera,
+                       (0.0, framing.WINDOW_MAX_S))
         self.rec = rr.RecordingStream("chuteviz", recording_id=str(uuid.uuid4()))
         if self.connect:
             self.rec.connect_grpc(self.connect, default_blueprint=bp)

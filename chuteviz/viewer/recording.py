@@ -32,13 +32,15 @@ import rerun as rr
 from chuteviz.analysis import metrics
 from chuteviz.case import MARGIN_BANDS_PCT
 from chuteviz.simulation.trajectory import Trajectory
-from chuteviz.viewer import geometry
+from chuteviz.viewer import framing, geometry
 from chuteviz.viewer.overlay import Reconstruction
 
 TIME = "sim_time"
 ALTITUDE = "altitude_m"
 DEG = 180.0 / np.pi
-BAND_COLORS = ((80, 150, 255), (255, 175, 40), (235, 60, 60))
+#: Altitude-band colours of the phase traces and the world path: light grey-blue, teal and
+#: magenta-pink, none of them a quantity colour, and no red (red is nothing in particular).
+BAND_COLORS = ((150, 170, 255), (60, 200, 170), (240, 110, 200))
 
 
 def _open_bands():
@@ -56,29 +58,40 @@ def _open_bands():
 
 #: Altitude bands of the seed's discussion (Section III): above 40 km, 40-10 km, below 10 km.
 BANDS = _open_bands()
+#: The runs' own colours in the 3D and phase views when several are compared (the canopy,
+#: its trail, the markers); the time series keep one colour per quantity.
 RUN_COLORS = ((235, 130, 40), (60, 150, 235), (80, 190, 90), (205, 80, 190), (170, 170, 170),
               (240, 220, 60))
-TRAIL_S = 60.0  # [s] coning-trace window on the time timeline
+TRAIL_S = framing.TRAIL_S  # [s] coning-trace window on the time timeline
 TRAIL_ALT_M = 1000  # [m] the same on the altitude timeline
 
-#: (group, quantity, column, scale, label) of every plotted series.
+#: One colour per quantity, the same in every run and every view: pitch orange, yaw blue,
+#: their total white (angles and rates alike).
+PITCH, YAW, TOTAL = (255, 150, 50), (80, 165, 255), (235, 235, 235)
+#: (group, quantity, column, scale, label, colour) of every plotted series. The first series
+#: of a group is its primary one: a sweep view (many runs) plots only that, one line per run.
 SERIES = (
-    ("altitude", "altitude_km", "altitude_m", 1e-3, "altitude"),
-    ("mach", "mach", "mach", 1.0, "Mach"),
-    ("angles", "pitch_deg", "pitch_rad", DEG, "pitch θ"),
-    ("angles", "yaw_deg", "yaw_rad", DEG, "yaw φ"),
-    ("angles", "alpha_deg", "total_angle_of_attack_rad", DEG, "α_tot"),
-    ("rates", "pitch_rate_deg_s", "pitch_rate_rad_s", DEG, "pitch rate Q"),
-    ("rates", "yaw_rate_deg_s", "yaw_rate_rad_s", DEG, "yaw rate P"),
-    ("rates", "rss_rate_deg_s", "rss_rate_rad_s", DEG, "RSS"),
-    ("cg", "cg_fraction", "cg_fraction", 1.0, "L_c/L"),
-    ("mass", "apparent_mass_kg", "apparent_mass_kg", 1.0, "m_app"),
-    ("descent", "descent_rate_m_s", "descent_rate_m_s", 1.0, "descent rate"),
-    ("q", "dynamic_pressure_pa", "dynamic_pressure_pa", 1.0, "q"),
-    ("resonance", "natural_frequency_hz", "natural_frequency_hz", 1.0, "f_n"),
-    ("resonance", "pvs_frequency_hz", "pvs_frequency_hz", 1.0, "f_PVS"),
-    ("margin", "frequency_margin_pct", "frequency_margin_pct", 1.0, "margin"),
+    ("altitude", "altitude_km", "altitude_m", 1e-3, "altitude", (200, 200, 200)),
+    ("mach", "mach", "mach", 1.0, "Mach", (255, 200, 90)),
+    ("angles", "alpha_deg", "total_angle_of_attack_rad", DEG, "α_tot", TOTAL),
+    ("angles", "pitch_deg", "pitch_rad", DEG, "pitch θ", PITCH),
+    ("angles", "yaw_deg", "yaw_rad", DEG, "yaw φ", YAW),
+    ("rates", "rss_rate_deg_s", "rss_rate_rad_s", DEG, "RSS", TOTAL),
+    ("rates", "pitch_rate_deg_s", "pitch_rate_rad_s", DEG, "pitch rate Q", PITCH),
+    ("rates", "yaw_rate_deg_s", "yaw_rate_rad_s", DEG, "yaw rate P", YAW),
+    ("cg", "cg_fraction", "cg_fraction", 1.0, "L_c/L", (120, 220, 120)),
+    ("mass", "apparent_mass_kg", "apparent_mass_kg", 1.0, "m_app", (190, 140, 255)),
+    ("descent", "descent_rate_m_s", "descent_rate_m_s", 1.0, "descent rate", (90, 210, 230)),
+    ("q", "dynamic_pressure_pa", "dynamic_pressure_pa", 1.0, "q", (255, 220, 90)),
+    ("resonance", "natural_frequency_hz", "natural_frequency_hz", 1.0, "f_n", PITCH),
+    ("resonance", "pvs_frequency_hz", "pvs_frequency_hz", 1.0, "f_PVS", (120, 220, 120)),
+    ("margin", "frequency_margin_pct", "frequency_margin_pct", 1.0, "margin", TOTAL),
 )
+PRIMARY = {}
+for _g, _q, *_ in SERIES:
+    PRIMARY.setdefault(_g, _q)
+QUANTITY_COLORS = {q: color for _, q, _, _, _, color in SERIES}
+MARGIN_BAND_COLOR = (220, 90, 220)
 MARGIN_BAND_PCT = MARGIN_BANDS_PCT[0]  # the band marked on the margin plot (seed IV.D)
 #: Reconstruction columns and the plot group and quantity they join.
 OVERLAY_SERIES = (
@@ -90,6 +103,7 @@ OVERLAY_SERIES = (
     ("rates", "yaw_rate_deg_s", "yaw_rate_deg_s", 1.0, "yaw rate P"),
     ("airspeed", "airspeed_m_s", "airspeed_m_s", 1.0, "airspeed"),
 )
+QUANTITY_COLORS["airspeed_m_s"] = (90, 210, 230)
 
 
 def slug(text: str) -> str:
@@ -134,10 +148,33 @@ def vertical_scale(altitude_span_m: float, horizontal_span_m: float) -> float:
 
 @dataclass(frozen=True)
 class RunStyle:
-    name: str
-    color: tuple[int, int, int]
-    label_suffix: str  # "" for a single run, " · <name>" when several are compared
+    """How one run is drawn.
+
+    One run, or a few compared: the series take their quantity's colour, at ``shade``
+    brightness (the first run brightest). A sweep (``sweep``): each run has its own colour
+    ``color`` everywhere and the plots show only each group's primary quantity.
+    """
+
+    name: str                      # entity name under /runs, /system, /world, /phase
+    color: tuple[int, int, int]    # the run's colour (canopy, trails, markers)
+    label_suffix: str  # "" for a single run, " · <label>" when several are compared
     tip_beyond_cp_m: float = 20.0  # the traced axis tip: this far beyond the canopy CP
+    shade: float = 1.0             # brightness of the quantity colours for this run
+    width: float = 2.0             # series line width [UI points]
+    sweep: bool = False
+    offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # where it stands in the System view
+    label: str = ""                # display name (what differs from the other runs)
+    band_colored: bool = True      # phase traces and path flown coloured by altitude band
+    tags: tuple[str, str] = ("", "")   # 3D labels (above the canopy, below the payload)
+    text_labels: bool = True       # the CG and world-path labels (off for a sweep)
+    in_3d: bool = True             # drawn in the System view (a sweep: one run per value)
+
+    def series_color(self, quantity: str) -> tuple[int, int, int]:
+        return self.color if self.sweep else _shade(QUANTITY_COLORS[quantity], self.shade)
+
+    def plots(self, group: str, quantity: str) -> bool:
+        """Whether this run draws ``quantity`` (a sweep draws only the primary ones)."""
+        return not self.sweep or PRIMARY.get(group) == quantity
 
 
 def axis_tip_offset(case) -> float:
@@ -161,19 +198,41 @@ def indexes(cols: Mapping[str, np.ndarray]):
 
 def log_run_static(rec: rr.RecordingStream, style: RunStyle, case) -> None:
     """Series styles and the rigid geometry of the system (payload frame)."""
-    shades = (1.0, 0.65, 1.35)
-    k_in_group: dict[str, int] = {}
-    for group, qty, _, _, label in SERIES:
-        k = k_in_group.get(group, 0)
-        k_in_group[group] = k + 1
-        rec.log(f"/runs/{style.name}/{group}/{qty}",
-                rr.SeriesLines(colors=[_shade(style.color, shades[k % 3])], widths=[1.5],
-                               names=[label + style.label_suffix]), static=True)
+    for group, qty, _, _, label, _ in SERIES:
+        if style.plots(group, qty):
+            rec.log(f"/runs/{style.name}/{group}/{qty}",
+                    rr.SeriesLines(colors=[style.series_color(qty)], widths=[style.width],
+                                   names=[label + style.label_suffix]), static=True)
+    if style.in_3d:
+        _log_system_static(rec, style, case)
+    rec.log(f"/world/{style.name}/now", rr.Points3D.from_fields(radii=[-6.0], colors=[style.color]),
+            static=True)
+    rec.log(f"/world/{style.name}/flown", rr.LineStrips3D.from_fields(
+        radii=[-2.0], **({} if style.band_colored else {"colors": [_shade(style.color, 1.4)]})),
+        static=True)
+    for plot in ("angles", "rates"):
+        rec.log(f"/phase/{plot}/{style.name}/trace", rr.LineStrips2D.from_fields(
+            radii=[-1.0], **({} if style.band_colored else {"colors": [style.color]})),
+            static=True)
+        rec.log(f"/phase/{plot}/{style.name}/now",
+                rr.Points2D.from_fields(radii=[-5.0], colors=[style.color]), static=True)
+
+
+def _log_system_static(rec: rr.RecordingStream, style: RunStyle, case) -> None:
+    """The rigid geometry of the system in the System view (payload frame)."""
     c = case.canopy
     dp = c.projected_diameter_ratio * c.diameter_m
     strips, skirt = geometry.rigging(c.trailing_distance_m, dp)
     dome = geometry.canopy_dome(dp, skirt)
     base = f"/system/{style.name}"
+    rec.log(base, rr.Transform3D(translation=style.offset_m), static=True)
+    above, below = style.tags
+    where = [p for p, text in (([0.0, 0.0, skirt + 0.42 * dp + 6.0], above),
+                               ([0.0, 0.0, -6.0], below)) if text]
+    if where:   # several runs: name each system (a sweep: its row and its column)
+        rec.log(f"{base}/name", rr.Points3D(where, radii=[-0.1], colors=[style.color],
+                                            labels=[t for t in (above, below) if t]),
+                static=True)
     rec.log(f"{base}/payload/canopy", rr.Mesh3D(
         vertex_positions=dome.vertices, triangle_indices=dome.triangles,
         vertex_normals=dome.normals, albedo_factor=style.color + (255,)), static=True)
@@ -183,25 +242,42 @@ def log_run_static(rec: rr.RecordingStream, style: RunStyle, case) -> None:
         half_sizes=[[2.0, 2.0, 1.4]], centers=[[0.0, 0.0, -1.4]], colors=[(120, 170, 220)],
         fill_mode="solid"), static=True)
     rec.log(f"{base}/cg", rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.7], colors=[(255, 255, 255)],
-                                      labels=["CG"]), static=True)
-    # sizes and fixed colours of the per-sample points, once (negative radii: UI points)
-    light = _shade(style.color, 1.5)
-    rec.log(f"{base}/trace", rr.Points3D.from_fields(radii=[-2.5], colors=[light]), static=True)
+                                      labels=["CG"] if style.text_labels else None),
+            static=True)
+    # sizes and fixed colours of the per-sample entities, once (negative radii: UI points)
+    light = _shade(style.color, 1.4)
+    rec.log(f"{base}/trace", rr.LineStrips3D.from_fields(radii=[-1.5], colors=[light]),
+            static=True)
     rec.log(f"{base}/wind", rr.Arrows3D.from_fields(radii=[0.25], colors=[(120, 220, 255)]),
             static=True)
-    rec.log(f"/world/{style.name}/now", rr.Points3D.from_fields(radii=[-6.0], colors=[style.color]),
-            static=True)
-    rec.log(f"/world/{style.name}/flown", rr.Points3D.from_fields(radii=[-1.5]), static=True)
-    for plot in ("angles", "rates"):
-        rec.log(f"/phase/{plot}/{style.name}/trace", rr.Points2D.from_fields(radii=[-1.2]),
-                static=True)
-        rec.log(f"/phase/{plot}/{style.name}/now",
-                rr.Points2D.from_fields(radii=[-5.0], colors=[style.color]), static=True)
 
 
-#: History trails (the axis-tip trace, the path flown, the phase traces) are drawn from the
-#: samples at about this rate [Hz]; the time series and current-state markers use every sample.
-TRAIL_RATE_HZ = 5.0
+#: History trails (the axis-tip trace, the path flown, the phase traces) are line strips of
+#: this many seconds of samples each, logged at the time of their last sample, so a view
+#: with a time window draws the lines of that window; the markers use every sample.
+SEGMENT_S = 0.5
+
+
+def segments(time_s: np.ndarray) -> list[np.ndarray]:
+    """Sample indices of consecutive SEGMENT_S pieces of a run, each one sample longer so
+    that the pieces join into one line."""
+    t = np.asarray(time_s, dtype=float)
+    if len(t) < 2:
+        return [np.arange(len(t))] if len(t) else []
+    piece = np.floor((t - t[0]) / SEGMENT_S).astype(np.int64)
+    starts = np.flatnonzero(np.r_[True, piece[1:] != piece[:-1]])
+    ends = np.r_[starts[1:] + 1, len(t)]
+    return [np.arange(a, min(b, len(t))) for a, b in zip(starts, ends) if min(b, len(t)) - a > 1]
+
+
+def _strips(rec, path, idx_of, pieces, points, colors=None):
+    """One line strip per piece, at its last sample's time."""
+    kind = rr.LineStrips3D if points.shape[1] == 3 else rr.LineStrips2D
+    kw = {"strips": [points[p] for p in pieces]}
+    if colors is not None:
+        kw["colors"] = colors[[p[-1] for p in pieces]]
+    rec.send_columns(path, indexes=idx_of, columns=kind.columns(**kw).partition(
+        np.ones(len(pieces), np.int32)))
 
 
 def log_run_samples(rec: rr.RecordingStream, style: RunStyle, cols: Mapping[str, np.ndarray],
@@ -209,43 +285,49 @@ def log_run_samples(rec: rr.RecordingStream, style: RunStyle, cols: Mapping[str,
     """Every time-varying entity of a run for a block of samples (whole columns at once)."""
     idx = indexes(cols)
     t = np.asarray(cols["time_s"])
-    n = len(t)
-    # the samples drawn in trails: every k-th on the output grid (k from the grid spacing)
-    dt = float(np.median(np.diff(t))) if n > 2 else 1.0
-    k = max(1, int(round(1.0 / (TRAIL_RATE_HZ * dt)))) if dt > 0 else 1
-    grid = np.rint(t / dt).astype(np.int64) if dt > 0 else np.arange(n)
-    keep = np.flatnonzero(grid % k == 0)
-    trail_idx = indexes({"time_s": t[keep], "altitude_m": np.asarray(cols["altitude_m"])[keep]})
-    for group, qty, column, scale, _ in SERIES:
+    h = np.asarray(cols["altitude_m"])
+    pieces = segments(t)
+    last = np.array([p[-1] for p in pieces], dtype=np.int64)
+    piece_idx = indexes({"time_s": t[last], "altitude_m": h[last]})
+    for group, qty, column, scale, _, _ in SERIES:
+        if not style.plots(group, qty):
+            continue
         v = np.asarray(cols[column])
         rec.send_columns(f"/runs/{style.name}/{group}/{qty}", indexes=idx,
                          columns=rr.Scalars.columns(scalars=v * scale if scale != 1.0 else v))
-    cg = np.column_stack([cols["cg_east_m"], cols["cg_north_m"], cols["altitude_m"]])
+    cg = np.column_stack([cols["cg_east_m"], cols["cg_north_m"], h])
     payload = np.column_stack([cols["payload_east_m"], cols["payload_north_m"],
                                cols["payload_altitude_m"]]) - cg
     canopy = np.column_stack([cols["canopy_east_m"], cols["canopy_north_m"],
                               cols["canopy_altitude_m"]]) - cg
     quat = np.column_stack([cols["quat_x"], cols["quat_y"], cols["quat_z"], cols["quat_w"]])
     base = f"/system/{style.name}"
-    rec.send_columns(f"{base}/payload", indexes=idx,
-                     columns=rr.Transform3D.columns(translation=payload, quaternion=quat))
-    axis = canopy - payload
-    axis /= np.linalg.norm(axis, axis=1)[:, None]
-    _points(rec, f"{base}/trace", trail_idx, (canopy + style.tip_beyond_cp_m * axis)[keep])
-    wind = np.column_stack([cols["wind_east_m_s"], cols["wind_north_m_s"], cols["wind_up_m_s"]])
-    if np.any(wind):
-        rec.send_columns(f"{base}/wind", indexes=idx, columns=rr.Arrows3D.columns(
-            origins=canopy + np.array([0.0, 0.0, 12.0]), vectors=wind).partition([1] * n))
+    if style.in_3d:
+        rec.send_columns(f"{base}/payload", indexes=idx,
+                         columns=rr.Transform3D.columns(translation=payload, quaternion=quat))
+        axis = canopy - payload
+        axis /= np.linalg.norm(axis, axis=1)[:, None]
+        if pieces:
+            _strips(rec, f"{base}/trace", piece_idx, pieces,
+                    canopy + style.tip_beyond_cp_m * axis)
+        wind = np.column_stack([cols["wind_east_m_s"], cols["wind_north_m_s"],
+                                cols["wind_up_m_s"]])
+        if np.any(wind):
+            rec.send_columns(f"{base}/wind", indexes=idx, columns=rr.Arrows3D.columns(
+                origins=canopy + np.array([0.0, 0.0, 12.0]), vectors=wind).partition(
+                    [1] * len(t)))
     world = cg / np.array([1.0, 1.0, vscale])
     wbase = f"/world/{style.name}"
-    bands = band_colors(np.asarray(cols["altitude_m"]))
+    bands = band_colors(h) if style.band_colored else None
     _points(rec, f"{wbase}/now", idx, world)
-    _points(rec, f"{wbase}/flown", trail_idx, world[keep], bands[keep])
+    if pieces:
+        _strips(rec, f"{wbase}/flown", piece_idx, pieces, world, bands)
     for plot, (xc, yc) in (("angles", ("yaw_rad", "pitch_rad")),
                            ("rates", ("yaw_rate_rad_s", "pitch_rate_rad_s"))):
         xy = np.column_stack([np.asarray(cols[xc]) * DEG, -np.asarray(cols[yc]) * DEG])
         pbase = f"/phase/{plot}/{style.name}"
-        _points(rec, f"{pbase}/trace", trail_idx, xy[keep], bands[keep])
+        if pieces:
+            _strips(rec, f"{pbase}/trace", piece_idx, pieces, xy, bands)
         _points(rec, f"{pbase}/now", idx, xy)
 
 
@@ -275,7 +357,8 @@ def log_world_path(rec: rr.RecordingStream, style: RunStyle, traj: Trajectory,
     rec.log(f"{wbase}/path", rr.LineStrips3D(strips, colors=colors, radii=[-1.0]), static=True)
     rec.log(f"{wbase}/ends", rr.Points3D(
         [pts[0], pts[-1]], radii=[-4.0], colors=[style.color, style.color],
-        labels=[f"release {h[0] / 1e3:.0f} km", f"{traj.termination} {traj.time_s[-1]:.0f} s"]),
+        labels=[f"release {h[0] / 1e3:.0f} km", f"{traj.termination} {traj.time_s[-1]:.0f} s"]
+        if style.text_labels else None),
         static=True)
 
 
@@ -290,13 +373,13 @@ def log_resonance_marks(rec: rr.RecordingStream, style: RunStyle, traj: Trajecto
     base = f"/runs/{style.name}/margin"
     for sign in (1, -1):
         path = f"{base}/band_{'plus' if sign > 0 else 'minus'}_{MARGIN_BAND_PCT:g}"
-        rec.log(path, rr.SeriesLines(colors=[(200, 80, 200)], widths=[1.0],
+        rec.log(path, rr.SeriesLines(colors=[MARGIN_BAND_COLOR], widths=[1.0],
                                      names=[f"±{MARGIN_BAND_PCT:g}%{style.label_suffix}"]),
                 static=True)
         rec.send_columns(path, indexes=ends,
                          columns=rr.Scalars.columns(scalars=[sign * MARGIN_BAND_PCT] * 2))
     inside = np.abs(m) <= MARGIN_BAND_PCT
-    rec.log(f"{base}/in_band", rr.SeriesPoints(colors=[(255, 60, 255)], markers=["circle"],
+    rec.log(f"{base}/in_band", rr.SeriesPoints(colors=[MARGIN_BAND_COLOR], markers=["circle"],
                                                marker_sizes=[2.0],
                                                names=[f"in band{style.label_suffix}"]),
             static=True)
@@ -313,9 +396,10 @@ def log_resonance_marks(rec: rr.RecordingStream, style: RunStyle, traj: Trajecto
         seg = np.flatnonzero((h <= top) & (h >= bot))
         if len(seg) > 1:
             strips.append(pts[seg[:: max(1, len(seg) // 500)]])
-    if strips:
+    if strips and style.in_3d:
         rec.log(f"/world/{style.name}/resonance_band", rr.LineStrips3D(
-            strips, colors=[(255, 60, 255)], radii=[-3.0], labels=["PVS resonance band"]),
+            strips, colors=[MARGIN_BAND_COLOR], radii=[-3.0],
+            labels=["PVS resonance band"] if style.text_labels else None),
             static=True)
     text = [f"### {style.name}: vortex-shedding resonance (St = {traj.strouhal[0]:g})", ""]
     for thr, bs in found.items():
@@ -329,8 +413,8 @@ def log_resonance_marks(rec: rr.RecordingStream, style: RunStyle, traj: Trajecto
 
 #: (quantity, column of stability.modes_along, colour, label) on the damping plot.
 DAMPING_SERIES = (
-    ("pitch_pendulum_zeta", "pitch_pendulum_damping_ratio", (235, 130, 40), "ζ pitch pendulum"),
-    ("yaw_pendulum_zeta", "yaw_pendulum_damping_ratio", (60, 150, 235), "ζ yaw pendulum"),
+    ("pitch_pendulum_zeta", "pitch_pendulum_damping_ratio", PITCH, "ζ pitch pendulum"),
+    ("yaw_pendulum_zeta", "yaw_pendulum_damping_ratio", YAW, "ζ yaw pendulum"),
 )
 
 
@@ -341,12 +425,13 @@ def log_modes(rec: rr.RecordingStream, style: RunStyle, traj: Trajectory,
     idx = indexes(traj.columns)
     base = f"/runs/{style.name}/damping"
     for qty, column, color, label in DAMPING_SERIES:
-        rec.log(f"{base}/{qty}", rr.SeriesLines(colors=[color], widths=[1.5],
+        rec.log(f"{base}/{qty}", rr.SeriesLines(colors=[_shade(color, style.shade)],
+                                                widths=[style.width],
                                                 names=[label + style.label_suffix]), static=True)
         rec.send_columns(f"{base}/{qty}", indexes=idx,
                          columns=rr.Scalars.columns(scalars=np.asarray(cols[column])))
     t, h = traj.time_s, traj.altitude_m
-    rec.log(f"{base}/zero", rr.SeriesLines(colors=[(220, 40, 40)], widths=[1.0],
+    rec.log(f"{base}/zero", rr.SeriesLines(colors=[(150, 150, 150)], widths=[1.0],
                                            names=["ζ = 0"]), static=True)
     rec.send_columns(f"{base}/zero", indexes=[
         rr.TimeColumn(TIME, duration=[t[0], t[-1]]),
@@ -379,8 +464,11 @@ def log_legend(rec: rr.RecordingStream) -> None:
     bands = ", ".join(f"{label}" for _, _, label, _ in BANDS)
     rec.log("/about", rr.TextDocument(
         "## chuteviz replay\n\n"
-        f"* Phase traces are coloured by altitude band: blue {BANDS[0][2]}, orange {BANDS[1][2]}, "
-        f"red {BANDS[2][2]} ({bands}); the big dot is the current state.\n"
+        "* One colour per quantity: pitch orange, yaw blue, their total (α_tot, RSS) white. "
+        "Compared runs are told apart by brightness (the first brightest); a sweep gives each "
+        "run its own colour and plots α_tot, RSS and f_n only.\n"
+        f"* Phase traces of one run are coloured by altitude band: lavender {BANDS[0][2]}, "
+        f"teal {BANDS[1][2]}, pink {BANDS[2][2]} ({bands}); the big dot is the current state.\n"
         "* The system view moves with the CG (axes east, north, up). The canopy trail covers "
         f"the last {TRAIL_S:.0f} s (or {TRAIL_ALT_M} m on the altitude timeline): a line for "
         "planar pitching, a circle or ellipse for coning.\n"
@@ -389,18 +477,20 @@ def log_legend(rec: rr.RecordingStream) -> None:
 
 
 def log_overlay(rec: rr.RecordingStream, name: str, recon: Reconstruction,
-                color=(255, 255, 255)) -> list[str]:
-    """A reconstruction's channels as point series on both timelines. Returns the groups."""
+                marker: str = "circle") -> list[str]:
+    """A reconstruction's channels as point series (markers, in the quantity's colour, so a
+    measured α_tot sits on the simulated α_tot lines) on both timelines. Returns the groups."""
     cols = recon.columns
     groups = []
     for group, qty, column, scale, label in OVERLAY_SERIES:
+        color = _shade(QUANTITY_COLORS[qty], 1.15)
         if column not in cols:
             continue
         v = np.asarray(cols[column], dtype=float) * scale
         ok = np.isfinite(v)
         path = f"/overlays/{name}/{group}/{qty}"
         rec.log(path, rr.SeriesPoints(colors=[color], names=[f"{label} · {recon.name}"],
-                                      markers=["circle"], marker_sizes=[2.5]), static=True)
+                                      markers=[marker], marker_sizes=[2.5]), static=True)
         sel_idx = [rr.TimeColumn(TIME, duration=cols["time_s"][ok]),
                    rr.TimeColumn(ALTITUDE,
                                  sequence=np.rint(cols["altitude_m"][ok]).astype(np.int64))]
@@ -409,16 +499,50 @@ def log_overlay(rec: rr.RecordingStream, name: str, recon: Reconstruction,
     return groups
 
 
-def phase_limits(trajs: Sequence[Trajectory], recons: Sequence[Reconstruction] = ()) -> dict:
-    """Ranges of the two phase plots [deg, deg/s]: symmetric, rounded out to the grid step."""
+def plot_ranges(styles_trajs, recons: Sequence[Reconstruction] = (),
+                window_s: tuple[float, float] | None = None) -> dict[str, tuple[float, float]]:
+    """y range of each plot group over what it draws (every run's series, the overlays),
+    over the whole descent or, with ``window_s``, that time window; see
+    :func:`geometry.decade_range`."""
+    spans: dict[str, list[float]] = {}
+
+    def add(group, t, v):
+        v = np.asarray(v, dtype=float)
+        if window_s is not None:
+            v = v[(t >= window_s[0]) & (t <= window_s[1])]
+        v = v[np.isfinite(v)]
+        if v.size:
+            lo, hi = spans.get(group, (np.inf, -np.inf))
+            spans[group] = (min(lo, float(v.min())), max(hi, float(v.max())))
+
+    for style, traj in styles_trajs:
+        for group, qty, column, scale, _, _ in SERIES:
+            if style.plots(group, qty):
+                add(group, traj.time_s, np.asarray(traj[column]) * scale)
+    for recon in recons:
+        for group, _, column, scale, _ in OVERLAY_SERIES:
+            if column in recon.columns:
+                add(group, recon.time_s, np.asarray(recon.columns[column]) * scale)
+    return {g: geometry.decade_range(lo, hi) for g, (lo, hi) in spans.items()}
+
+
+def phase_limits(trajs: Sequence[Trajectory], recons: Sequence[Reconstruction] = (),
+                 window_s: tuple[float, float] | None = None) -> dict:
+    """Ranges of the two phase plots [deg, deg/s]: symmetric, rounded out to the grid step,
+    over the whole runs or, with ``window_s``, over that time window (a later tumble then
+    leaves the plot rather than shrinking the transient to a dot)."""
+    def within(t, v):
+        v = np.asarray(v, dtype=float)
+        return v if window_s is None else v[(t >= window_s[0]) & (t <= window_s[1])]
+
     out = {}
     for plot, (xc, yc), (xo, yo) in (("angles", ("yaw_rad", "pitch_rad"), ("yaw_deg", "pitch_deg")),
                                      ("rates", ("yaw_rate_rad_s", "pitch_rate_rad_s"),
                                       ("yaw_rate_deg_s", "pitch_rate_deg_s"))):
-        xs = [np.asarray(t[xc]) * DEG for t in trajs] + [r.columns[xo] for r in recons
-                                                        if xo in r.columns]
-        ys = [np.asarray(t[yc]) * DEG for t in trajs] + [r.columns[yo] for r in recons
-                                                        if yo in r.columns]
+        xs = [within(t.time_s, t[xc]) * DEG for t in trajs] + [
+            within(r.time_s, r.columns[xo]) for r in recons if xo in r.columns]
+        ys = [within(t.time_s, t[yc]) * DEG for t in trajs] + [
+            within(r.time_s, r.columns[yo]) for r in recons if yo in r.columns]
         v = np.abs(np.concatenate(xs + ys)) if xs or ys else np.zeros(1)
         v = v[np.isfinite(v)]
         half = max(float(np.max(v)) if v.size else 0.0, 1e-3)
