@@ -26,7 +26,7 @@ def double_loop(case, ins):
     r = case.resonance
     h = np.linspace(*r.map_altitude_m, N)
     atm = ra._atmosphere_on(case, h, "map_altitude_m")
-    v = np.linspace(*r.map_velocity_m_s, N)
+    v = np.geomspace(*r.map_velocity_m_s, N)
     st = np.linspace(*r.map_strouhal, N)
     st_map = np.empty((N, N))
     re_map = np.empty((N, N))

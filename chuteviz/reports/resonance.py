@@ -20,7 +20,7 @@ def _long(m: Map, xname: str, vname: str) -> dict[str, np.ndarray]:
 
 
 def _save(plt, fig, path: Path) -> Path:
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.save(fig, path)
     plt.close(fig)
     return path
 
@@ -29,24 +29,28 @@ def _frequency_figure(plt, report: Report, out: Path) -> Path:
     """f_n and f_PVS against altitude, along the trajectory and in steady descent."""
     ins, tt, st = report.inputs, report.trajectory, report.steady
     other = "5dof" if ins.model == "seed-iv" else "ivb"
+    names = {"seed-iv": "IV.B formula", "ivb": "IV.B formula", "5dof": "5-DOF linear modes"}
     fig, ax = plt.subplots(figsize=(7, 6))
     h = tt["altitude_m"] / 1e3
-    ax.plot(tt["natural_frequency_hz"], h, "C0", label=f"f_n ({ins.model}), trajectory")
-    ax.plot(tt[f"natural_frequency_{other}_hz"], h, "C0--", lw=0.8,
-            label=f"f_n ({other}), trajectory")
-    ax.plot(tt["pvs_frequency_hz"], h, "C3", label=f"f_PVS (St = {ins.strouhal:g}), trajectory")
+    ax.plot(tt["natural_frequency_hz"], h, "C0", label=f"f_n ({names.get(ins.model, ins.model)}), "
+            "trajectory")
+    ax.plot(tt[f"natural_frequency_{other}_hz"], h, "C0--", lw=0.9,
+            label=f"f_n ({names.get(other, other)}), trajectory")
+    ax.plot(tt["pvs_frequency_hz"], h, "C1", label=f"f_PVS (St = {ins.strouhal:g}), trajectory")
     ax.plot(st["natural_frequency_hz"], st["altitude_m"] / 1e3, "C0:", label="f_n, steady descent")
-    ax.plot(st["pvs_frequency_hz"], st["altitude_m"] / 1e3, "C3:", label="f_PVS, steady descent")
+    ax.plot(st["pvs_frequency_hz"], st["altitude_m"] / 1e3, "C1:", label="f_PVS, steady descent")
     thr = min(report.thresholds_pct)
-    for top, bot in report.bands[thr]:
+    for k, (top, bot) in enumerate(report.bands[thr]):
         ax.axhspan(bot / 1e3, top / 1e3, color="magenta", alpha=0.15,
-                   label=f"|margin| <= {thr:g}%")
+                   label=f"|margin| ≤ {thr:g} %" if k == 0 else None)
     ax.set_xscale("log")
+    from chuteviz.reports.figures import plain_log
+
+    plain_log(ax.xaxis)
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("altitude [km]")
-    ax.set_title(f"{report.case.name}: shedding vs natural frequency (seed IV.B)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    ax.set_title(f"{report.case.name}: shedding and natural frequency (seed IV.B)")
+    ax.legend(loc="best")
     return _save(plt, fig, out / "frequencies.png")
 
 
@@ -54,22 +58,41 @@ def _margin_figure(plt, report: Report, out: Path) -> Path:
     """The frequency margin against altitude, with the threshold bands."""
     tt, st = report.trajectory, report.steady
     fig, ax = plt.subplots(figsize=(7, 6))
-    ax.plot(tt["frequency_margin_pct"], tt["altitude_m"] / 1e3, "C3", label="trajectory")
+    ax.plot(tt["frequency_margin_pct"], tt["altitude_m"] / 1e3, "C1", label="trajectory")
     ax.plot(st["frequency_margin_pct"], st["altitude_m"] / 1e3, "k:", label="steady descent")
     for thr, alpha in zip(sorted(report.thresholds_pct), (0.25, 0.12, 0.08)):
-        ax.axvspan(-thr, thr, color="magenta", alpha=alpha, label=f"±{thr:g}%")
+        ax.axvspan(-thr, thr, color="magenta", alpha=alpha, label=f"±{thr:g} %")
     ax.axvline(0, color="k", lw=0.5)
-    ax.set_xlim(-100, 300)
-    ax.set_xlabel("frequency margin 100 (f_PVS - f_n) / f_n [%]")
+    m = np.concatenate([tt["frequency_margin_pct"], st["frequency_margin_pct"]])
+    m = m[np.isfinite(m)]
+    top = min(500.0, max(100.0, 50.0 * np.ceil(m.max() / 50.0))) if m.size else 100.0
+    ax.set_xlim(-100, top)
+    ax.set_xlabel("frequency margin 100 (f_PVS − f_n) / f_n [%]"
+                  + (" (axis stops at +500 %)" if m.size and m.max() > 500 else ""))
     ax.set_ylabel("altitude [km]")
     ax.set_title(f"{report.case.name}: frequency margin (seed IV.D)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    ax.legend(loc="best")
     return _save(plt, fig, out / "margin.png")
+
+
+def _velocity_limits(m: Map, ins) -> tuple[float, float]:
+    """The critical-Strouhal map's velocity axis: where St_crit is within a factor of 3 of
+    the case's St (the contours that matter) and where the trajectory flies, not the whole
+    computed grid (whose high-speed part is far from any resonance)."""
+    near = np.any((m.values > ins.strouhal / 3) & (m.values < 3 * ins.strouhal), axis=0)
+    xs = list(m.x[near]) + list(np.asarray(m.trajectory_x)[np.isfinite(m.trajectory_x)])
+    lo = max(float(m.x[0]), 0.8 * min(xs)) if xs else float(m.x[0])
+    hi = min(float(m.x[-1]), 1.25 * max(xs)) if xs else float(m.x[-1])
+    return lo, hi
 
 
 def _map_figure(plt, report: Report, m: Map, out: Path) -> Path:
     """A critical Strouhal (altitude x velocity) or Reynolds (altitude x St) map."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    from chuteviz.reports.figures import nice_ticks, plain_log
+
     ins, name = report.inputs, report.case.name
     band = max(report.thresholds_pct)
     lo, hi = ins.strouhal * (1 - band / 100), ins.strouhal * (1 + band / 100)
@@ -77,29 +100,41 @@ def _map_figure(plt, report: Report, m: Map, out: Path) -> Path:
     hk = m.altitude_m / 1e3
     if m.name == "critical_strouhal":
         pc = ax.pcolormesh(m.x, hk, m.values, shading="auto", cmap="viridis")
-        fig.colorbar(pc, ax=ax, label="critical Strouhal number St_crit [-]")
-        cs = ax.contour(m.x, hk, m.values, levels=sorted({lo, ins.strouhal, hi}),
-                        colors=["w", "r", "w"], linewidths=[1, 2, 1])
-        ax.clabel(cs, fmt="%.3f", fontsize=8)
-        ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, "c", lw=2,
-                label="trajectory (airspeed)")
+        cb = fig.colorbar(pc, ax=ax, label="critical Strouhal number St_crit [-]")
+        cb.set_ticks(nice_ticks(*pc.get_clim()))
+        ax.contour(m.x, hk, m.values, levels=[lo, hi], colors="w", linewidths=1)
+        ax.contour(m.x, hk, m.values, levels=[ins.strouhal], colors="C1", linewidths=2.2)
+        ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, color="magenta", lw=2)
+        ax.set_xscale("log")
+        ax.set_xlim(*_velocity_limits(m, ins))
+        plain_log(ax.xaxis)
         ax.set_xlabel("velocity [m/s]")
-        ax.set_title(f"{name}: critical Strouhal, St {lo:.3f}-{hi:.3f} in white (±{band:g}%)")
+        ax.set_title(f"{name}: critical Strouhal number over altitude and velocity")
+        handles = [Line2D([], [], color="C1", lw=2.2, label=f"St_crit = {ins.strouhal:g} (the "
+                          "case's St: resonance)"),
+                   Line2D([], [], color="w", lw=1, label=f"St_crit = {lo:.3f}, {hi:.3f} "
+                          f"(±{band:g} %)"),
+                   Line2D([], [], color="magenta", lw=2, label="trajectory (airspeed)")]
     else:
         with np.errstate(divide="ignore", invalid="ignore"):
             lv = np.log10(m.values)
         pc = ax.pcolormesh(m.x, hk, lv, shading="auto", cmap="magma")
-        fig.colorbar(pc, ax=ax, label="log10 critical Reynolds number on D0 [-]")
-        ax.axvspan(lo, hi, color="w", alpha=0.15, label=f"St {lo:.3f}-{hi:.3f}")
-        ax.axvline(ins.strouhal, color="r", lw=1.5, label=f"St = {ins.strouhal:g}")
-        ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, "c", lw=2,
-                label="trajectory's critical St")
+        cb = fig.colorbar(pc, ax=ax, label="log10 critical Reynolds number on D_0 [-]")
+        cb.set_ticks(nice_ticks(*pc.get_clim()))
+        ax.axvspan(lo, hi, color="w", alpha=0.15)
+        ax.axvline(ins.strouhal, color="C1", lw=2)
+        ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, color="c", lw=2)
         ax.set_xlim(m.x[0], m.x[-1])
-        ax.set_xlabel("Strouhal number [-]")
-        ax.set_title(f"{name}: critical Reynolds number (white: NaN = never resonant)")
+        ax.set_xlabel("Strouhal number St [-]")
+        ax.set_title(f"{name}: critical Reynolds number over altitude and St")
+        handles = [Line2D([], [], color="C1", lw=2, label=f"St = {ins.strouhal:g}"),
+                   Patch(color="w", alpha=0.4, label=f"St {lo:.3f}-{hi:.3f} (±{band:g} %)"),
+                   Line2D([], [], color="c", lw=2, label="the trajectory's critical St"),
+                   Patch(facecolor="white", edgecolor="0.6", label="no resonance (NaN)")]
     ax.set_ylim(hk[0], hk[-1])
     ax.set_ylabel("altitude [km]")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.grid(False)
+    ax.legend(handles=handles, loc="upper right")
     return _save(plt, fig, out / f"{m.name}.png")
 
 
@@ -108,8 +143,9 @@ def figures(report: Report, out: Path) -> list[Path]:
     plt = pyplot()
     if plt is None:
         return []
-    return [_frequency_figure(plt, report, out), _margin_figure(plt, report, out),
-            *(_map_figure(plt, report, m, out) for m in report.maps)]
+    with plt.style():
+        return [_frequency_figure(plt, report, out), _margin_figure(plt, report, out),
+                *(_map_figure(plt, report, m, out) for m in report.maps)]
 
 
 #: Every file write_outputs may write (claimed before any is written).

@@ -95,42 +95,49 @@ def verdict(profile: st.ModeProfile) -> list[str]:
 
 
 def profile_figure(profile: st.ModeProfile, ivb_fn: np.ndarray, out: Path) -> Path | None:
+    """Frequencies, damping ratios and growth rates of the linear modes against altitude.
+    Pitch-plane modes solid, yaw-plane ones dashed; zero lines grey; the linear crossing, if
+    any, a dotted black line (no colour has two meanings)."""
     plt = pyplot()
     if plt is None:
         return None
     h = profile.altitude_m / 1e3
-    fig, axs = plt.subplots(1, 3, figsize=(15, 6), layout="constrained", sharey=True)
-    colors = {"pitch_pendulum": "tab:orange", "yaw_pendulum": "tab:blue", "heave": "tab:green",
-              "pitch_drift": "tab:red", "yaw_drift": "tab:purple"}
-    for key in ("pitch_pendulum", "yaw_pendulum"):
-        m = profile.modes[key]
-        ls = "-" if key == "pitch_pendulum" else "--"
-        axs[0].plot(m.natural_frequency_hz, h, ls, color=colors[key],
-                    label=f"{st.MODE_TITLES[key]}, undamped")
-        axs[0].plot(m.damped_frequency_hz, h, ":", color=colors[key],
-                    label=f"{st.MODE_TITLES[key]}, damped")
-        axs[1].plot(m.damping_ratio, h, ls, color=colors[key], label=st.MODE_TITLES[key])
-    axs[0].plot(ivb_fn, h, "k-.", lw=1,
-                label="seed IV.B f_n (5-DOF mass model)")
-    axs[1].axvline(0.0, color="red", lw=1.2, label="ζ = 0")
-    for key, m in profile.modes.items():
-        axs[2].plot(m.growth_rate_1_s, h, color=colors[key], label=st.MODE_TITLES[key])
-    axs[2].axvline(0.0, color="red", lw=1.2)
-    cross = profile.crossing_altitude_m()
-    for ax in axs:
-        if not math.isnan(cross):
-            ax.axhline(cross / 1e3, color="red", ls=":", lw=1)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-    axs[0].set(xlabel="frequency [Hz]", ylabel="CG altitude [km]",
-               title="pendulum frequencies")
-    axs[1].set(xlabel="damping ratio ζ = -Re λ / |λ|", xlim=(-1.05, 1.05),
-               title="pendulum damping (< 0: grows)")
-    axs[2].set(xlabel="growth rate Re λ [1/s]", title="every mode (> 0: unstable)")
-    fig.suptitle(f"{profile.case.name} ({profile.case.equations} equations): linear modes "
-                 f"about steady descent, trim α_t = {profile.alpha_trim_deg:.1f}°, frozen density")
-    path = out / "modes.png"
-    fig.savefig(path, dpi=110)
+    colors = {"pitch_pendulum": "C1", "yaw_pendulum": "C0", "heave": "C2",
+              "pitch_drift": "C4", "yaw_drift": "C4"}
+    styles = {"pitch_pendulum": "-", "yaw_pendulum": "--", "heave": "-", "pitch_drift": "-",
+              "yaw_drift": "--"}
+    with plt.style():
+        fig, axs = plt.subplots(1, 3, figsize=(15, 6), layout="constrained", sharey=True)
+        for key in ("pitch_pendulum", "yaw_pendulum"):
+            m = profile.modes[key]
+            axs[0].plot(m.natural_frequency_hz, h, styles[key], color=colors[key],
+                        label=f"{st.MODE_TITLES[key]}, undamped")
+            axs[0].plot(m.damped_frequency_hz, h, ":", color=colors[key],
+                        label=f"{st.MODE_TITLES[key]}, damped")
+            axs[1].plot(m.damping_ratio, h, styles[key], color=colors[key],
+                        label=st.MODE_TITLES[key])
+        axs[0].plot(ivb_fn, h, "k-.", lw=1, label="seed IV.B f_n (5-DOF mass model)")
+        for key, m in profile.modes.items():
+            axs[2].plot(m.growth_rate_1_s, h, styles[key], color=colors[key],
+                        label=st.MODE_TITLES[key])
+        for ax in axs[1:]:
+            ax.axvline(0.0, color="0.45", lw=1.0, zorder=0)
+        cross = profile.crossing_altitude_m()
+        for ax in axs:
+            if not math.isnan(cross):
+                ax.axhline(cross / 1e3, color="k", ls=":", lw=1,
+                           label=f"linear crossing, {cross / 1e3:.2f} km" if ax is axs[2]
+                           else None)
+            ax.legend(loc="best")
+        axs[0].set(xlabel="frequency [Hz]", ylabel="CG altitude [km]",
+                   title="pendulum frequencies")
+        axs[1].set(xlabel="damping ratio ζ = −Re λ / |λ| [-]", xlim=(-1.05, 1.05),
+                   title="pendulum damping (ζ < 0 grows)")
+        axs[2].set(xlabel="growth rate Re λ [1/s]", title="every mode (Re λ > 0 unstable)")
+        fig.suptitle(f"{profile.case.name} ({profile.case.equations} equations): linear modes "
+                     f"about steady descent, trim α_t = {profile.alpha_trim_deg:.1f}°, frozen "
+                     "density")
+        path = plt.save(fig, out / "modes.png")
     plt.close(fig)
     return path
 
@@ -228,39 +235,63 @@ def write_profile_outputs(profile: st.ModeProfile, traj: Trajectory | None, out_
 
 
 def map_figure(smap: st.StabilityMap, out: Path) -> Path | None:
+    """The least damping ratio in the band and the crossing altitude over the map's two
+    keys, with round colour-bar ticks and the keys' names and units on the axes."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    from chuteviz.labels import key_label
+    from chuteviz.reports.figures import nice_ticks
+
     plt = pyplot()
     if plt is None:
         return None
     X, Y = np.meshgrid(smap.x.values, smap.y.values)
-    fig, axs = plt.subplots(1, 2, figsize=(14, 5.5), layout="constrained")
     top, bot = smap.band_m
     z = smap.min_damping_ratio
-    from matplotlib.colors import TwoSlopeNorm
-
-    lo, hi = min(float(np.nanmin(z)), -1e-3), max(float(np.nanmax(z)), 1e-3)
-    cs = axs[0].contourf(X, Y, z, levels=np.linspace(lo, hi, 41), cmap="RdYlGn",
-                         norm=TwoSlopeNorm(vmin=lo, vcenter=0.0, vmax=hi))
-    if np.nanmin(z) < 0 < np.nanmax(z):
-        axs[0].contour(X, Y, z, levels=[0.0], colors="k", linewidths=2)
-    fig.colorbar(cs, ax=axs[0], label="least damping ratio ζ")
-    axs[0].set(xlabel=smap.x.key, ylabel=smap.y.key,
-               title=f"least ζ, {top / 1e3:.0f}-{bot / 1e3:.0f} km (black: ζ = 0)")
-    cross = smap.crossing_altitude_m / 1e3
-    if np.isfinite(cross).any():
-        cs2 = axs[1].contourf(X, Y, cross, levels=20, cmap="viridis")
-        fig.colorbar(cs2, ax=axs[1], label="altitude where it turns unstable [km]")
-        axs[1].set(title="altitude of the first eigenvalue in the right half plane "
-                         "(white: stable to the ground)")
-    else:
-        axs[1].text(0.5, 0.5, "stable at every altitude\nin every cell of the map",
-                    ha="center", va="center", transform=axs[1].transAxes)
-        axs[1].set(xlim=(X.min(), X.max()), ylim=(Y.min(), Y.max()))
-        axs[1].set(title="altitude where it turns unstable")
-    axs[1].set(xlabel=smap.x.key, ylabel=smap.y.key)
-    fig.suptitle(f"{smap.case.name} ({smap.case.equations} equations): linear stability map, "
-                 f"{len(smap.altitude_m)} altitudes per cell")
-    path = out / "map.png"
-    fig.savefig(path, dpi=110)
+    xl, yl = key_label(smap.x.key), key_label(smap.y.key)
+    with plt.style():
+        fig, axs = plt.subplots(1, 2, figsize=(14, 5.5), layout="constrained")
+        band = f"{top / 1e3:.0f}-{bot / 1e3:.0f} km"
+        if float(np.nanmax(z) - np.nanmin(z)) < 1e-6:   # one value: say it, draw no field
+            why = (" (a real eigenvalue in the right half plane: a divergence)"
+                   if np.nanmax(z) <= -1 + 1e-9 else "")
+            axs[0].text(0.5, 0.5, f"ζ = {np.nanmin(z):.3f} in every cell{why}", wrap=True,
+                        ha="center", va="center", transform=axs[0].transAxes)
+            axs[0].set(xlim=(X.min(), X.max()), ylim=(Y.min(), Y.max()),
+                       title=f"least damping ratio, {band}")
+        else:
+            lo, hi = min(float(np.nanmin(z)), -1e-3), max(float(np.nanmax(z)), 1e-3)
+            cs = axs[0].contourf(X, Y, z, levels=np.linspace(lo, hi, 41), cmap="RdYlGn",
+                                 norm=TwoSlopeNorm(vmin=lo, vcenter=0.0, vmax=hi))
+            zero = bool(np.nanmin(z) < 0 < np.nanmax(z))
+            if zero:
+                axs[0].contour(X, Y, z, levels=[0.0], colors="k", linewidths=2)
+            cb = fig.colorbar(cs, ax=axs[0], label="least damping ratio ζ [-]")
+            cb.set_ticks(nice_ticks(lo, hi))
+            axs[0].set(title=f"least damping ratio, {band}"
+                             + (" (black line: ζ = 0)" if zero else ""))
+        axs[0].set(xlabel=xl, ylabel=yl)
+        cross = smap.crossing_altitude_m / 1e3
+        if np.isfinite(cross).any():
+            c0, c1 = float(np.nanmin(cross)), float(np.nanmax(cross))
+            levels = nice_ticks(c0, c1, 12) if c1 > c0 else np.array([c0 - 0.5, c0 + 0.5])
+            levels = np.unique(np.r_[min(levels[0], c0), levels, max(levels[-1], c1)])
+            cs2 = axs[1].contourf(X, Y, cross, levels=levels, cmap="viridis")
+            cb2 = fig.colorbar(cs2, ax=axs[1], label="altitude where it turns unstable [km]")
+            cb2.set_ticks(nice_ticks(levels[0], levels[-1]))
+            axs[1].set(title="first eigenvalue in the right half plane (white: stable to "
+                             "the ground)")
+        else:
+            axs[1].text(0.5, 0.5, "stable at every altitude\nin every cell of the map",
+                        ha="center", va="center", transform=axs[1].transAxes)
+            axs[1].set(xlim=(X.min(), X.max()), ylim=(Y.min(), Y.max()),
+                       title="altitude where it turns unstable")
+        axs[1].set(xlabel=xl, ylabel=yl)
+        for ax in axs:
+            ax.grid(False)
+        fig.suptitle(f"{smap.case.name} ({smap.case.equations} equations): linear stability "
+                     f"map, {len(smap.altitude_m)} altitudes per cell")
+        path = plt.save(fig, out / "map.png")
     plt.close(fig)
     return path
 

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from chuteviz.labels import key_label, metric_label
 from chuteviz.outputs import atomic
 from chuteviz.reports.figures import pyplot
 from chuteviz.reports.tables import cell, write_rows
@@ -132,7 +133,7 @@ def _spread_section(spec: SweepSpec, rows: list[dict]) -> list[str]:
              f"Every grid point was run with {n} turbulence fields (`{REPLICATE_KEY}` = "
              f"{', '.join(cell(v) for v in spec.swept[REPLICATE_KEY])}). Each cell is the median "
              "(min – max) over them; `onset` counts the onset statuses (docs/sweeps.md).", ""]
-    head = [*(k.split(".")[-1] for k in keys), "onset", *_SPREAD]
+    head = [*(key_label(k) for k in keys), "onset status", *(metric_label(n) for n in _SPREAD)]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for gkey, grows in _groups(rows, keys).items():
         cells = [*gkey, status_counts(grows), *(_spread(_metric(grows, n_), n_) for n_ in _SPREAD)]
@@ -141,7 +142,14 @@ def _spread_section(spec: SweepSpec, rows: list[dict]) -> list[str]:
 
 
 def _label(key_values: dict) -> str:
-    return ", ".join(f"{k.split('.')[-1]}={v}" for k, v in key_values.items()) or "all cases"
+    """A line group's legend: ``equations as-published, payload mass m_p 500 kg``."""
+    def one(k, v):
+        name = key_label(k)
+        unit = name[name.rfind("[") + 1:-1] if name.endswith("]") else ""
+        name = name[:name.rfind(" [")] if unit else name
+        return f"{name} {cell(v)}" + (f" {unit}" if unit else "")
+
+    return ", ".join(one(k, v) for k, v in key_values.items()) or "all cases"
 
 
 def _groups(rows: list[dict], keys: list[str]) -> dict[tuple, list[dict]]:
@@ -156,12 +164,13 @@ def _groups(rows: list[dict], keys: list[str]) -> dict[tuple, list[dict]]:
 
 
 def _fmt(v: float, name: str) -> str:
+    """A table cell; the unit is in the column's name (altitudes in km)."""
     if not math.isfinite(v):
         return "–"
     if name.endswith("_m"):
-        return f"{v / 1000:.2f} km"
+        return f"{v / 1000:.2f}"
     if name.endswith("_deg"):
-        return f"{v:.2f}°"
+        return f"{v:.2f}"
     return f"{v:.3g}"
 
 
@@ -184,8 +193,8 @@ def summary_markdown(spec: SweepSpec, rows: list[dict], files: list[Path]) -> st
         lines += ["## Monte Carlo statistics", "",
                   "Per grid point: the onset statuses (docs/sweeps.md), and the "
                   "5th/50th/95th percentiles of each metric over the cases that ran.", ""]
-        head = [*(k.split(".")[-1] for k in keys), "n", "onset",
-                *[f"{n} p5 / p50 / p95" for n in _MC_SUMMARY]]
+        head = [*(key_label(k) for k in keys), "cases", "onset status",
+                *[f"{metric_label(n)} p5 / p50 / p95" for n in _MC_SUMMARY]]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for gkey, grows in _groups(rows, keys).items():
             cells = [*gkey, str(len(grows)), status_counts(grows)]
@@ -200,7 +209,8 @@ def summary_markdown(spec: SweepSpec, rows: list[dict], files: list[Path]) -> st
         if replicated(spec):
             lines += _spread_section(spec, rows)
         lines += ["## Cases", ""]
-        head = ["case", *(k.split(".")[-1] for k in keys), "status", "onset_status", *_SUMMARY]
+        head = ["case", *(key_label(k) for k in keys), "status", "onset status",
+                *(metric_label(n) for n in _SUMMARY)]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for r in rows[:500]:
             cells = [str(r["case"]), *(cell(r["params"].get(k, "")) for k in keys), r["status"],
@@ -251,7 +261,7 @@ def over_seeds(rows: list[dict], x_key: str, name: str):
 def grid_figures(spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
     """For each numeric swept key, the seed's Figs. 17-21 layout: altitudes (settle, onset,
     steady q) with the CG fraction at onset on a second axis; band maxima of alpha_tot; and
-    the coning index. One line per combination of the other grid keys."""
+    the coning index. One colour per combination of the other grid keys."""
     plt = pyplot()
     numeric, _ = axes_of(spec)
     zipped = [k for k in numeric if k in spec.zipped]
@@ -259,116 +269,137 @@ def grid_figures(spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
     if plt is None or not numeric:
         return []
     files = []
-    for x_key in numeric:
-        group_keys = [k for k in spec.grid if k not in (x_key, REPLICATE_KEY)] + (
-            [] if x_key in spec.zipped else list(spec.zipped))
-        fig, axs = plt.subplots(1, 3, figsize=(16, 4.8), layout="constrained")
-        twin = axs[0].twinx()
-        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-        for gi, (gkey, grows) in enumerate(_groups(rows, group_keys).items()):
-            col = colors[gi % len(colors)]
-            lab = _label(dict(zip(group_keys, gkey)))
-
-            def line(ax, name, fmt, scale=1.0, _g=grows, _c=col, _x=x_key, **kw):
-                seed_line(ax, _g, _x, name, fmt, scale, _c, **kw)
-
-            line(axs[0], "settle_altitude_m", "o-", 1e-3, label=f"settle, {lab}")
-            line(axs[0], "onset_altitude_m", "s--", 1e-3, label=f"instability onset, {lab}")
-            line(axs[0], "linear_crossing_m", "d:", 1e-3, alpha=0.8,
-                 label=f"linear crossing, {lab}")
-            line(axs[0], "steady_q_altitude_m", "^:", 1e-3, alpha=0.6,
-                 label=f"steady q, {lab}")
-            line(twin, "cg_fraction_at_onset", "x-.", alpha=0.7)
-            for tag, ls in (("80_40km", ":"), ("40_10km", "--"), ("10_0km", "-")):
-                line(axs[1], f"max_alpha_{tag}_deg", "o" + ls,
-                     label=f"{tag.replace('_', '-')}, {lab}")
-                line(axs[2], f"coning_index_{tag}", "o" + ls,
-                     label=f"{tag.replace('_', '-')}, {lab}")
-        xl = x_key
-        axs[0].set(xlabel=xl, ylabel="altitude [km]",
-                   title="settle / onset / linear crossing / steady q (x: CG fraction at onset)"
-                   + (";\nbands: spread over turbulence seeds" if replicated(spec) else ""))
-        twin.set_ylabel("CG fraction L_c/L at onset (x markers)")
-        twin.set_ylim(0, 1)
-        axs[1].set(xlabel=xl, ylabel="max α_tot [deg]", title="largest α_tot per altitude band")
-        axs[2].set(xlabel=xl, ylabel="coning index [-]", ylim=(-0.05, 1.05),
-                   title="coning index (0 planar or random, 1 circular)")
-        for ax in axs:
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=6)
-        fig.suptitle(f"{spec.name}: sensitivity to {x_key}")
-        path = out / f"sweep-{x_key.replace('.', '-').replace('[', '').replace(']', '')}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        files.append(path)
+    with plt.style():
+        for x_key in numeric:
+            files.append(_grid_figure(plt, spec, rows, out, x_key))
     return files
+
+
+def _grid_figure(plt, spec: SweepSpec, rows: list[dict], out: Path, x_key: str) -> Path:
+    group_keys = [k for k in spec.grid if k not in (x_key, REPLICATE_KEY)] + (
+        [] if x_key in spec.zipped else list(spec.zipped))
+    fig, axs = plt.subplots(1, 3, figsize=(16, 5), layout="constrained")
+    twin = axs[0].twinx()
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for gi, (gkey, grows) in enumerate(_groups(rows, group_keys).items()):
+        col = colors[gi % len(colors)]
+        lab = _label(dict(zip(group_keys, gkey)))
+        suffix = f", {lab}" if group_keys else ""
+
+        def line(ax, name, fmt, scale=1.0, _g=grows, _c=col, _x=x_key, **kw):
+            seed_line(ax, _g, _x, name, fmt, scale, _c, **kw)
+
+        line(axs[0], "settle_altitude_m", "o-", 1e-3, label=f"settle{suffix}")
+        line(axs[0], "onset_altitude_m", "s--", 1e-3, label=f"instability onset{suffix}")
+        line(axs[0], "linear_crossing_m", "d:", 1e-3, alpha=0.8,
+             label=f"linear crossing{suffix}")
+        line(axs[0], "steady_q_altitude_m", "^:", 1e-3, alpha=0.6, label=f"steady q{suffix}")
+        line(twin, "cg_fraction_at_onset", "x-.", alpha=0.7)
+        for tag, ls, band in (("80_40km", ":", "80-40 km"), ("40_10km", "--", "40-10 km"),
+                              ("10_0km", "-", "< 10 km")):
+            line(axs[1], f"max_alpha_{tag}_deg", "o" + ls, label=f"{band}{suffix}")
+            line(axs[2], f"coning_index_{tag}", "o" + ls, label=f"{band}{suffix}")
+    xl = key_label(x_key)
+    axs[0].set(xlabel=xl, ylabel="altitude [km]",
+               title="settle, onset, linear crossing, steady q (x: L_c/L at onset)"
+               + (";\nbands: spread over turbulence seeds" if replicated(spec) else ""))
+    twin.set_ylabel("CG fraction L_c/L at onset [-] (x markers)")
+    twin.set_ylim(0, 1)
+    twin.grid(False)
+    axs[1].set(xlabel=xl, ylabel="largest α_tot [deg]", title="largest α_tot per altitude band")
+    axs[2].set(xlabel=xl, ylabel="coning index [-]", ylim=(-0.05, 1.05),
+               title="coning index (0 planar or random, 1 circular)")
+    for ax in axs:
+        ax.legend(fontsize=6.5, loc="best")
+    fig.suptitle(f"{spec.name}: sensitivity to {xl}")
+    path = out / f"sweep-{x_key.replace('.', '-').replace('[', '').replace(']', '')}.png"
+    plt.save(fig, path)
+    plt.close(fig)
+    return path
+
+
+#: Below this, a metric in degrees is round-off, not motion: its histogram is not drawn.
+NOISE_DEG = 1e-6
 
 
 def monte_carlo_figures(spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
-    """Histograms of the key metrics, and the onset altitude against each dispersed key."""
-    # Long (about 60 lines): two figures, each a straight run of plot calls in a fixed
-    # layout (histograms, then onset against each dispersed key).
+    """Histograms of the key metrics (those with data: a metric that is NaN in every case, or
+    only round-off, is named in the title instead of drawn), and the onset altitude against
+    each dispersed key."""
     plt = pyplot()
     if plt is None or not spec.mc_n:
         return []
+    with plt.style():
+        return _mc_histograms(plt, spec, rows, out) + _mc_scatter(plt, spec, rows, out)
+
+
+def _mc_histograms(plt, spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
     groups = _groups(rows, list(spec.swept))
     names = ("max_alpha_40_10km_deg", "max_alpha_10_0km_deg", "onset_altitude_m",
              "settle_altitude_m", "coning_index_10_0km", "impact_speed_m_s")
-    fig, axs = plt.subplots(2, 3, figsize=(15, 8), layout="constrained")
-    for ax, name in zip(axs.flat, names):
-        drawn = 0
+    drawn, left_out = [], []
+    for name in names:
+        v = _metric(rows, name)
+        v = v[np.isfinite(v)]
+        if not v.size:
+            left_out.append(f"{metric_label(name)}: NaN in every case")
+        elif name.endswith("_deg") and np.max(np.abs(v)) < NOISE_DEG:
+            left_out.append(f"{metric_label(name)}: below {NOISE_DEG:g}° in every case")
+        else:
+            drawn.append(name)
+    ncol = min(3, max(1, len(drawn)))
+    nrow = max(1, math.ceil(len(drawn) / ncol))
+    fig, axs = plt.subplots(nrow, ncol, figsize=(5 * ncol, 4 * nrow), layout="constrained",
+                            squeeze=False)
+    for ax, name in zip(axs.flat, drawn):
         for gkey, grows in groups.items():
             v = _metric(grows, name)
-            v = v[np.isfinite(v)]
-            if name.endswith("_m"):
-                v = v / 1e3
-            frac = f"{v.size}/{len(grows)} finite"
+            v = v[np.isfinite(v)] / (1e3 if name.endswith("_m") else 1.0)
             if v.size:
-                drawn += 1
-                ax.hist(v, bins=30, alpha=0.5,
-                        label=f"{_label(dict(zip(spec.swept, gkey)))} ({frac})")
-        unit = "km" if name.endswith("_m") else METRICS[name][0]
-        ax.set(xlabel=f"{name} [{unit}]", ylabel="cases")
-        ax.ticklabel_format(axis="x", useOffset=False)
-        ax.grid(alpha=0.3)
-        if drawn:
-            ax.legend(fontsize=7)
-        else:
-            ax.text(0.5, 0.5, f"NaN in every case:\n{METRICS[name][1]}", ha="center",
-                    va="center", transform=ax.transAxes, fontsize=8, wrap=True)
-    fig.suptitle(f"{spec.name}: Monte Carlo distributions ({len(rows)} cases)")
-    files = [out / "monte-carlo.png"]
-    fig.savefig(files[0], dpi=110)
+                ax.hist(v, bins=30, alpha=0.55,
+                        label=f"{_label(dict(zip(spec.swept, gkey)))} ({v.size}/{len(grows)})")
+        ax.set(xlabel=metric_label(name), ylabel="cases")
+        ax.legend(fontsize=7, loc="best")
+    for ax in list(axs.flat)[len(drawn):]:
+        ax.set_visible(False)
+    title = f"{spec.name}: Monte Carlo distributions ({len(rows)} cases)"
+    if left_out:
+        title += "\nnot drawn: " + "; ".join(left_out)
+    fig.suptitle(title)
+    path = out / "monte-carlo.png"
+    plt.save(fig, path)
     plt.close(fig)
+    return [path]
 
+
+def _mc_scatter(plt, spec: SweepSpec, rows: list[dict], out: Path) -> list[Path]:
     keys = [d.key for d in spec.dispersions]
-    if keys:
-        ncol = min(3, len(keys))
-        nrow = math.ceil(len(keys) / ncol)
-        fig, axs = plt.subplots(nrow, ncol, figsize=(5 * ncol, 4 * nrow), layout="constrained",
-                                squeeze=False)
-        # the instability onset where any case has one, else the mid-altitude response
-        unstable = np.isfinite(_metric(rows, "onset_altitude_m")).any()
-        y_name, y_scale, y_label, what = (
-            ("onset_altitude_m", 1e-3, "instability onset altitude [km]", "onset altitude")
-            if unstable else ("max_alpha_40_10km_deg", 1.0, "max α_tot, 40-10 km [deg]",
-                              "40-10 km α_tot"))
-        for ax, key in zip(axs.flat, keys):
-            for gkey, grows in groups.items():
-                x = np.array([r["params"][key] for r in grows], dtype=float)
-                ax.scatter(x, _metric(grows, y_name) * y_scale, s=6, alpha=0.5,
-                           label=_label(dict(zip(spec.swept, gkey))))
-            ax.set(xlabel=key, ylabel=y_label)
-            ax.ticklabel_format(useOffset=False)
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
-        for ax in list(axs.flat)[len(keys):]:
-            ax.set_visible(False)
-        fig.suptitle(f"{spec.name}: {what} against each dispersed parameter")
-        files.append(out / "monte-carlo-scatter.png")
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
-    return files
+    if not keys:
+        return []
+    groups = _groups(rows, list(spec.swept))
+    ncol = min(3, len(keys))
+    nrow = math.ceil(len(keys) / ncol)
+    fig, axs = plt.subplots(nrow, ncol, figsize=(5 * ncol, 4 * nrow), layout="constrained",
+                            squeeze=False)
+    # the instability onset where any case has one, else the mid-altitude response
+    unstable = np.isfinite(_metric(rows, "onset_altitude_m")).any()
+    y_name, y_scale, what = (("onset_altitude_m", 1e-3, "instability onset") if unstable else
+                             ("max_alpha_40_10km_deg", 1.0, "largest α_tot, 40-10 km"))
+    for ax, key in zip(axs.flat, keys):
+        for gkey, grows in groups.items():
+            x = np.array([r["params"][key] for r in grows], dtype=float)
+            ax.scatter(x, _metric(grows, y_name) * y_scale, s=6, alpha=0.5,
+                       label=_label(dict(zip(spec.swept, gkey))))
+        ax.set(xlabel=key_label(key), ylabel=metric_label(y_name))
+        if len(groups) > 1:
+            ax.legend(fontsize=7, loc="best")
+    for ax in list(axs.flat)[len(keys):]:
+        ax.set_visible(False)
+    fig.suptitle(f"{spec.name}: {what} against each dispersed parameter")
+    path = out / "monte-carlo-scatter.png"
+    plt.save(fig, path)
+    plt.close(fig)
+    return [path]
 
 
 def write_outputs(spec: SweepSpec, rows: list[dict], out_dir: str | Path) -> dict[str, Path]:

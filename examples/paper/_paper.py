@@ -134,7 +134,11 @@ def pyplot():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3})
+    from chuteviz.reports.figures import STYLE
+
+    # chuteviz's figure style (this script owns its process, so it may set rcParams), a
+    # little smaller for the figure-by-figure page
+    plt.rcParams.update({**STYLE, "font.size": 9, "axes.titlesize": 9.5, "savefig.dpi": 90})
     return plt
 
 

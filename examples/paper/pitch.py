@@ -40,9 +40,14 @@ def run(study) -> list[Row]:
     rho = at_altitude(a.altitude_m, a.density_kg_m3, h)
     c = at_altitude(a.altitude_m, a.speed_of_sound_m_s, h)
     for q_kpa in range(2, 13, 2):
-        ax.plot(np.sqrt(2 * q_kpa * 1e3 / rho) / c, h / 1e3, color="0.6", lw=0.7, ls=":")
-        ax.text(np.sqrt(2 * q_kpa * 1e3 / rho[120]) / c[120], h[120] / 1e3, f"{q_kpa} kPa",
-                fontsize=7, color="0.4")
+        mach = np.sqrt(2 * q_kpa * 1e3 / rho) / c
+        ax.plot(mach, h / 1e3, color="0.6", lw=0.7, ls=":")
+        # label each isobar at its highest point inside the axes (Mach < 2.7, below 76 km)
+        inside = np.flatnonzero((mach < 2.7) & (h < 76e3) & (h > 4e3))
+        if inside.size:
+            k = inside[-1]
+            ax.text(mach[k], h[k] / 1e3, f"{q_kpa} kPa", fontsize=7, color="0.4",
+                    ha="left", va="bottom", clip_on=True)
     ax.set(xlabel="Mach", ylabel="altitude [km]", xlim=(0, 3.0), ylim=(0, 80),
            title="Fig. 1: Mach vs altitude, q isobars 2:2:12 kPa")
     ax.legend(fontsize=7)

@@ -1,0 +1,89 @@
+"""Human names, with units, of case keys and sweep metrics: for figure axes and report
+tables (the CSV and Parquet columns keep the keys, which are the contract)."""
+
+from __future__ import annotations
+
+import re
+
+#: case key -> name (with the seed's symbol where it has one)
+CASE_KEYS = {
+    "payload.mass_kg": "payload mass m_p",
+    "payload.inertia_kg_m2": "payload inertia I_p",
+    "payload.drag_area_m2": "payload drag area C_D A",
+    "canopy.mass_kg": "canopy mass m_c",
+    "canopy.diameter_m": "canopy diameter D_0",
+    "canopy.trailing_distance_m": "trailing distance L",
+    "canopy.inertia_kg_m2": "canopy inertia I_c",
+    "canopy.apparent_mass_coefficient": "apparent-mass coefficient k_app",
+    "initial.altitude_m": "release altitude",
+    "initial.pitch_deg": "initial pitch θ_0",
+    "initial.yaw_deg": "initial yaw φ_0",
+    "initial.pitch_rate_deg_s": "initial pitch rate Q_0",
+    "initial.yaw_rate_deg_s": "initial yaw rate P_0",
+    "wind.turbulence.seed": "turbulence seed",
+    "wind.turbulence.intensity": "turbulence",
+    "wind.gusts[0].magnitude_m_s": "gust magnitude",
+    "wind.gusts[0].direction_deg": "gust direction",
+    "wind.gusts[0].altitude_m": "gust altitude",
+    "wind.gusts[0].duration_s": "gust duration",
+    "resonance.strouhal": "Strouhal number St",
+    "equations": "equations",
+}
+
+#: sweep metric -> name (studies.case_metrics.METRICS has the definitions)
+METRIC_NAMES = {
+    "descent_time_s": "descent time",
+    "impact_speed_m_s": "impact speed",
+    "settle_altitude_m": "settle altitude",
+    "steady_q_altitude_m": "steady-q altitude",
+    "linear_crossing_m": "linear crossing",
+    "onset_altitude_m": "instability onset",
+    "onset_status": "onset status",
+    "onset_floor_deg": "onset floor",
+    "cg_fraction_at_onset": "L_c/L at onset",
+    "max_tilt_10_0km_deg": "max tilt < 10 km",
+    "max_alpha_80_40km_deg": "max α_tot 80-40 km",
+    "max_alpha_40_10km_deg": "max α_tot 40-10 km",
+    "max_alpha_10_0km_deg": "max α_tot < 10 km",
+    "coning_index_80_40km": "coning index 80-40 km",
+    "coning_index_40_10km": "coning index 40-10 km",
+    "coning_index_10_0km": "coning index < 10 km",
+    "resonance_top_m": "resonance band top",
+    "resonance_bottom_m": "resonance band bottom",
+}
+
+#: key suffix -> unit, longest first
+UNITS = (("_kg_m2", "kg m²"), ("_m_s2", "m/s²"), ("_m_s", "m/s"), ("_deg_s", "deg/s"),
+         ("_deg", "deg"), ("_kg", "kg"), ("_m2", "m²"), ("_m", "m"), ("_s", "s"),
+         ("_hz", "Hz"), ("_pa", "Pa"), ("_pct", "%"))
+
+
+def unit_of(key: str) -> str:
+    """The unit a key's suffix names ("" for none)."""
+    leaf = key.rsplit(".", 1)[-1]
+    return next((u for suffix, u in UNITS if leaf.endswith(suffix)), "")
+
+
+def _fallback(key: str) -> str:
+    leaf = key.rsplit(".", 1)[-1]
+    for suffix, _ in UNITS:
+        if leaf.endswith(suffix):
+            leaf = leaf[: -len(suffix)]
+            break
+    return re.sub(r"\[(\d+)\]", r" \1", leaf).replace("_", " ")
+
+
+def key_label(key: str) -> str:
+    """``payload mass m_p [kg]`` for ``payload.mass_kg``; other keys from their last part."""
+    unit = unit_of(key)
+    name = CASE_KEYS.get(key, _fallback(key))
+    return f"{name} [{unit}]" if unit else name
+
+
+def metric_label(name: str, km: bool = True) -> str:
+    """``instability onset [km]`` for ``onset_altitude_m`` (altitudes in km with ``km``)."""
+    unit = unit_of(name) or ("-" if name.startswith(("coning", "cg_")) else "")
+    if km and unit == "m":
+        unit = "km"
+    text = METRIC_NAMES.get(name, _fallback(name))
+    return f"{text} [{unit}]" if unit else text

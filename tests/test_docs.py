@@ -1,0 +1,159 @@
+"""The README and docs/*.md run as written: every command in their code blocks, in order,
+on a fresh copy of the repository, and every sample of printed output matches.
+
+A page's commands run in one fresh copy, in the order the page gives them: the README from
+scratch (its first command is the demo), each docs page after the demo, since they replay its
+recordings. A command is checked by the CLI's parser but not run when it needs what a test
+machine does not have, and the page says so:
+
+* ``# with a display`` in its comment (the native viewer, ``--live``), or a Dask scheduler;
+* ``--serve-web`` (serves until stopped) and ``--connect`` (a viewer that is already running);
+* the set-up commands themselves (``pip install``, ``python -m pytest``).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import REPO
+
+pytestmark = [pytest.mark.cli, pytest.mark.slow]
+
+PAGES = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").glob("*.md"))]
+RUNNERS = ("chuteviz", "python", "rerun")
+NOT_HERE = ("with a display", "with a dask scheduler")
+
+
+def commands(page: str) -> list[tuple[str, str]]:
+    """(command, comment) of every command line in the page's code blocks, in order;
+    continuation lines (trailing backslash) joined."""
+    text = (REPO / page).read_text()
+    out = []
+    for body in re.findall(r"```[a-z]*\n(.*?)```", text, re.S):
+        body = re.sub(r"\\\n\s*", " ", body)
+        for line in body.splitlines():
+            cmd, _, comment = line.strip().partition("  #")
+            if cmd.split(" ", 1)[0] in RUNNERS or cmd.startswith("pip "):
+                out.append((cmd.strip(), comment.strip()))
+    return out
+
+
+def runnable(cmd: str, comment: str) -> bool:
+    if cmd.startswith("pip ") or "pytest" in cmd:
+        return False
+    if any(w in comment.lower() for w in NOT_HERE):
+        return False
+    return not any(flag in cmd.split() for flag in ("--serve-web", "--connect", "--live",
+                                                    "--dask"))
+
+
+def printed_samples(page: str) -> list[tuple[str, str]]:
+    """(command, expected output) of every "`chuteviz ...` prints:" block."""
+    text = (REPO / page).read_text()
+    return re.findall(r"`(chuteviz [^`]+)` prints:\s*\n\s*```\n(.*?)```", text, re.S)
+
+
+def _copy(dst: Path) -> Path:
+    """The repository's files (tracked and new, not ignored) without any outputs."""
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO,
+                           capture_output=True, text=True, check=True).stdout.split()
+    for f in files:
+        if (REPO / f).is_file():
+            (dst / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(REPO / f, dst / f)
+    return dst
+
+
+def _env() -> dict:
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
+    return env
+
+
+def _run(cmd: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, shell=True, cwd=cwd, capture_output=True, text=True,
+                          timeout=900, env=_env(), executable="/bin/bash")
+
+
+def _normal(text: str) -> str:
+    """Printed output with the solver's wall time, the one number that is not
+    reproducible, blanked."""
+    return "\n".join(re.sub(r"\d+\.\d+ s$", "<wall> s", ln.rstrip())
+                     for ln in text.strip().splitlines())
+
+
+def _check_parses(cmd: str) -> None:
+    """A command not run here is still a valid command line."""
+    words = shlex.split(cmd)
+    if words[0] != "chuteviz":
+        return
+    from chuteviz.cli.main import build_parser
+
+    build_parser().parse_args(words[1:])
+
+
+@pytest.fixture(scope="module")
+def demo_copy(tmp_path_factory):
+    """A fresh copy in which the README's first command, the demo, has run."""
+    d = _copy(tmp_path_factory.mktemp("docs") / "repo")
+    r = _run("chuteviz demo", d)
+    assert r.returncode == 0, r.stderr
+    return d
+
+
+def _run_page(page: str, work: Path, skip_first: bool = False) -> list[str]:
+    timings = []
+    for k, (cmd, comment) in enumerate(commands(page)):
+        if skip_first and k == 0:
+            continue
+        if not runnable(cmd, comment):
+            _check_parses(cmd.split("&&")[-1].strip())
+            continue
+        t0 = time.perf_counter()
+        r = _run(cmd, work)
+        timings.append(f"{time.perf_counter() - t0:6.1f} s  {cmd}")
+        assert r.returncode == 0, f"{page}: `{cmd}` exited {r.returncode}:\n{r.stderr[-2000:]}"
+        assert "Traceback" not in r.stderr, f"{page}: `{cmd}`:\n{r.stderr[-2000:]}"
+    return timings
+
+
+def test_readme_runs_in_order_and_prints_what_it_shows(demo_copy, tmp_path):
+    """The README on a fresh copy: the demo (run by the fixture, as its first command
+    `pip install -e . && chuteviz demo` does after installing), then every command below it."""
+    first, _ = commands("README.md")[0]
+    assert first.endswith("chuteviz demo")
+    timings = _run_page("README.md", demo_copy, skip_first=True)
+    print("\n".join(timings))
+    for cmd, expected in printed_samples("README.md"):
+        got = _run(cmd, demo_copy).stdout
+        norm = [_normal(x) for x in (got, expected)]
+        assert norm[0] == norm[1], f"`{cmd}` printed:\n{got}\nthe README shows:\n{expected}"
+
+
+@pytest.mark.parametrize("page", [p for p in PAGES if p != "README.md"
+                                  and any(runnable(*c) for c in commands(p))])
+def test_docs_page_runs_in_order(page, demo_copy, tmp_path):
+    work = tmp_path / "repo"
+    shutil.copytree(demo_copy, work, symlinks=True,
+                    ignore=shutil.ignore_patterns("out"))   # this page's outputs only
+    _run_page(page, work)
+    for cmd, expected in printed_samples(page):
+        got = _run(cmd, work).stdout
+        norm = [_normal(x) for x in (got, expected)]
+        assert norm[0] == norm[1], f"{page}: `{cmd}` printed:\n{got}\nthe page shows:\n{expected}"
+
+
+def test_every_documented_command_is_found():
+    """The extraction above sees the commands (a change of code-block format would otherwise
+    make the tests pass on nothing)."""
+    assert len(commands("README.md")) >= 20
+    assert sum(len(commands(p)) for p in PAGES) >= 60
+    assert printed_samples("README.md")
