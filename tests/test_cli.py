@@ -74,3 +74,43 @@ def test_example_script_runs():
     assert r.returncode == 0, r.stderr
     lines = r.stdout.strip().splitlines()
     assert lines[0].strip().startswith("consistent") and lines[1].strip().startswith("as-published")
+
+
+def test_summary_is_the_text_the_cli_prints():
+    """`print(traj.summary())` in Python shows what `chuteviz simulate` prints (apart from the
+    solver's wall time)."""
+    import re
+
+    import chuteviz
+
+    r = run("simulate", "pitch-10")
+    text = str(chuteviz.simulate(chuteviz.load_case("pitch-10")).summary())
+    wall = re.compile(r"\d+\.\d+ s$", re.M)
+    assert wall.sub("", r.stdout.strip()) == wall.sub("", text.strip())
+
+
+def test_a_slow_first_run_says_it_is_compiling(capsys):
+    """The notice comes only when the block outlasts its delay (a warm cache is silent)."""
+    import time
+
+    from chuteviz.cli.format import notice_if_slow
+
+    with notice_if_slow("compiling ...", after_s=0.05):
+        time.sleep(0.3)
+    with notice_if_slow("never shown", after_s=5.0):
+        pass
+    err = capsys.readouterr().err
+    assert err == "compiling ...\n"
+
+
+def test_resonance_says_when_it_wrote_no_figures(tmp_path):
+    """Without matplotlib (the [plots] extra) the report, tables and recording are written
+    and the command says that no figures were."""
+    code = ("import sys; sys.modules['matplotlib'] = None; from chuteviz.cli import main; "
+            f"sys.exit(main(['resonance', 'msl-mars', '-o', {str(tmp_path / 'msl')!r}]))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "no figures: matplotlib is not installed (pip install -e '.[plots]')" in r.stdout
+    assert (tmp_path / "msl" / "report.md").exists()
+    assert not list((tmp_path / "msl").glob("*.png"))

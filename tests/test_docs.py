@@ -1,14 +1,18 @@
 """The README and docs/*.md run as written: every command in their code blocks, in order,
 on a fresh copy of the repository, and every sample of printed output matches.
 
-A page's commands run in one fresh copy, in the order the page gives them: the README from
-scratch (its first command is the demo), each docs page after the demo, since they replay its
-recordings. A command is checked by the CLI's parser but not run when it needs what a test
-machine does not have, and the page says so:
+The README runs first, from scratch (its first command is the demo); then each docs page, in
+the same copy, as a reader who has followed the README would. A command that the README or
+an earlier page already ran, word for word, is not run again (its outputs are there, and the
+overwrite rule would refuse it). A command is checked by the CLI's parser but not run when it
+needs what a test machine does not have, and the page says so:
 
 * ``# with a display`` in its comment (the native viewer, ``--live``), or a Dask scheduler;
 * ``--serve-web`` (serves until stopped) and ``--connect`` (a viewer that is already running);
 * the set-up commands themselves (``pip install``, ``python -m pytest``).
+
+Benchmarks (``python benchmarks/...``) are timings, run by hand; here each is started with
+``--help``, and what they check is tested by ``test_fuzz_mcap.py`` and ``test_bad_inputs.py``.
 """
 
 from __future__ import annotations
@@ -100,55 +104,73 @@ def _check_parses(cmd: str) -> None:
     build_parser().parse_args(words[1:])
 
 
+class Reader:
+    """A fresh copy of the repository and the commands run in it so far."""
+
+    def __init__(self, work: Path):
+        self.work = work
+        self.ran: set[str] = set()
+        self.timings: list[str] = []
+
+    def follow(self, page: str) -> None:
+        for cmd, comment in commands(page):
+            if cmd.startswith("python benchmarks/"):
+                cmd = cmd.split()[0] + " " + cmd.split()[1] + " --help"
+            elif not runnable(cmd, comment):
+                _check_parses(cmd.split("&&")[-1].strip())
+                continue
+            if cmd in self.ran:
+                continue
+            t0 = time.perf_counter()
+            r = _run(cmd, self.work)
+            self.timings.append(f"{time.perf_counter() - t0:6.1f} s  {page}: {cmd}")
+            assert r.returncode == 0, (f"{page}: `{cmd}` exited {r.returncode}:\n"
+                                       f"{r.stderr[-2000:]}")
+            assert "Traceback" not in r.stderr, f"{page}: `{cmd}`:\n{r.stderr[-2000:]}"
+            self.ran.add(cmd)
+        for cmd, expected in printed_samples(page):
+            got = _run(cmd, self.work).stdout
+            assert _normal(got) == _normal(expected), \
+                f"{page}: `{cmd}` printed:\n{got}\nthe page shows:\n{expected}"
+
+
 @pytest.fixture(scope="module")
-def demo_copy(tmp_path_factory):
-    """A fresh copy in which the README's first command, the demo, has run."""
-    d = _copy(tmp_path_factory.mktemp("docs") / "repo")
-    r = _run("chuteviz demo", d)
+def reader(tmp_path_factory):
+    """A fresh copy in which the README's first command's job, the demo, has run (the
+    install half is what this test environment already did)."""
+    import numpy as np
+    from PIL import Image
+
+    from chuteviz import telemetry
+
+    work = _copy(tmp_path_factory.mktemp("docs") / "repo")
+    r = _run("chuteviz demo", work)
     assert r.returncode == 0, r.stderr
-    return d
+    rec = work / "recordings"
+    for name in ("pitch-10", "coning-20", "coning-trim15"):
+        assert telemetry.info(rec / f"{name}.mcap").complete
+        assert (rec / f"{name}.rrd").stat().st_size > 1_000_000
+        if (rec / f"{name}.png").exists() or "no Vulkan" not in r.stdout:
+            a = np.asarray(Image.open(rec / f"{name}.png").convert("RGB"), dtype=float)
+            assert a.std() > 10.0, name   # a blank screenshot is ~0
+    assert "on a machine with a display, open a recording with: rerun" in r.stdout
+    reader = Reader(work)
+    reader.ran |= {"chuteviz demo", "pip install -e . && chuteviz demo"}
+    return reader
 
 
-def _run_page(page: str, work: Path, skip_first: bool = False) -> list[str]:
-    timings = []
-    for k, (cmd, comment) in enumerate(commands(page)):
-        if skip_first and k == 0:
-            continue
-        if not runnable(cmd, comment):
-            _check_parses(cmd.split("&&")[-1].strip())
-            continue
-        t0 = time.perf_counter()
-        r = _run(cmd, work)
-        timings.append(f"{time.perf_counter() - t0:6.1f} s  {cmd}")
-        assert r.returncode == 0, f"{page}: `{cmd}` exited {r.returncode}:\n{r.stderr[-2000:]}"
-        assert "Traceback" not in r.stderr, f"{page}: `{cmd}`:\n{r.stderr[-2000:]}"
-    return timings
+def test_readme_runs_in_order_and_prints_what_it_shows(reader):
+    """The README on a fresh copy: the demo, then every command below it, in order."""
+    assert commands("README.md")[0][0] == "pip install -e . && chuteviz demo"
+    reader.follow("README.md")
+    print("\n".join(reader.timings))
 
 
-def test_readme_runs_in_order_and_prints_what_it_shows(demo_copy, tmp_path):
-    """The README on a fresh copy: the demo (run by the fixture, as its first command
-    `pip install -e . && chuteviz demo` does after installing), then every command below it."""
-    first, _ = commands("README.md")[0]
-    assert first.endswith("chuteviz demo")
-    timings = _run_page("README.md", demo_copy, skip_first=True)
-    print("\n".join(timings))
-    for cmd, expected in printed_samples("README.md"):
-        got = _run(cmd, demo_copy).stdout
-        norm = [_normal(x) for x in (got, expected)]
-        assert norm[0] == norm[1], f"`{cmd}` printed:\n{got}\nthe README shows:\n{expected}"
-
-
-@pytest.mark.parametrize("page", [p for p in PAGES if p != "README.md"
-                                  and any(runnable(*c) for c in commands(p))])
-def test_docs_page_runs_in_order(page, demo_copy, tmp_path):
-    work = tmp_path / "repo"
-    shutil.copytree(demo_copy, work, symlinks=True,
-                    ignore=shutil.ignore_patterns("out"))   # this page's outputs only
-    _run_page(page, work)
-    for cmd, expected in printed_samples(page):
-        got = _run(cmd, work).stdout
-        norm = [_normal(x) for x in (got, expected)]
-        assert norm[0] == norm[1], f"{page}: `{cmd}` printed:\n{got}\nthe page shows:\n{expected}"
+@pytest.mark.parametrize("page", [p for p in PAGES if p != "README.md"])
+def test_docs_page_runs_in_order_after_the_readme(page, reader):
+    n = len(reader.timings)
+    reader.follow(page)
+    print("\n".join(reader.timings[n:]))
 
 
 def test_every_documented_command_is_found():

@@ -255,6 +255,19 @@ def test_cli_map_outputs(tmp_path):
     assert lines[0].startswith("canopy.trailing_distance_m,payload.mass_kg,min_damping_ratio")
     assert len(lines) == 1 + 12
     assert (out / "map.png").stat().st_size > 10000
+    # progress on stderr (a line per 10 % off a terminal), the last at 12/12
+    progress = [ln for ln in r.stderr.splitlines() if "baseline map [" in ln]
+    assert progress and "12/12 done" in progress[-1], r.stderr
+
+
+@pytest.mark.cli
+def test_a_grid_that_ends_inside_a_band_prints_numbers(tmp_path):
+    """--altitudes-km 0:25:51 covers the 40-10 km band only in part and the 80-40 km band not
+    at all: each line the verdict prints has a finite damping ratio at a finite altitude."""
+    r = _run("stability", "pitch-10", "--altitudes-km", "0:25:51")
+    assert r.returncode == 0, r.stderr
+    assert "inf" not in r.stdout and "nan" not in r.stdout, r.stdout
+    assert "least damping 10-0 km: zeta = " in r.stdout
 
 
 @pytest.mark.cli

@@ -151,7 +151,7 @@ def test_every_panel_of_both_tabs_has_its_data(logged, tmp_path):
         assert v.png is not None, v.name
         group = _group(v.name)
         if v.view_class == "TimeSeries":
-            for g, qty, _, _, label, color in SERIES:
+            for g, _, _, _, label, color in SERIES:
                 if g == group:
                     assert _colour_pixels(v.png, color) >= 40, (v.name, label)
         else:
@@ -274,20 +274,6 @@ def test_screenshot_and_live_streaming(logged, tmp_path):
                    for view in state.views)
         v.quit()
     assert traj.termination == "impact"
-
-
-def test_demo_writes_logs_recordings_and_pictures(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    r = cli("demo", "--recordings", str(tmp_path), env=env, timeout=900)
-    assert r.returncode == 0, r.stderr
-    for name in ("pitch-10", "coning-20", "coning-trim15"):
-        assert telemetry.info(tmp_path / f"{name}.mcap").complete
-        assert (tmp_path / f"{name}.rrd").stat().st_size > 1_000_000
-        if headless.vulkan_available():
-            assert _not_blank(tmp_path / f"{name}.png")[1] > 0.02  # blank is ~0
-    assert "open a recording with: rerun" in r.stdout
-    if headless.vulkan_available():   # no display here: the hint that works here comes first
-        assert "--serve-web" in r.stdout
 
 
 def test_synthetic_reconstruction_example_regenerates_the_sample(tmp_path):

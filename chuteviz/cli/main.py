@@ -399,7 +399,8 @@ def _add_stability(sub) -> None:
                    help="altitude band of the map's least damping ratio (default: all)")
     p.add_argument("--altitudes-km", metavar="START:STOP:N",
                    help="altitude grid (default 0:80:161)")
-    p.add_argument("--workers", type=int, metavar="N", help="processes for --map (default: every CPU this process may use)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="processes for --map (default: every CPU this process may use)")
     _case_options(p)
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_stability)

@@ -118,7 +118,8 @@ def sweep_color(k: int, n: int) -> tuple[int, int, int]:
     x = k / max(n - 1, 1) * (len(SWEEP_SCALE) - 1)
     i = min(int(x), len(SWEEP_SCALE) - 2)
     f = x - i
-    return tuple(int(round((1 - f) * a + f * b)) for a, b in zip(SWEEP_SCALE[i], SWEEP_SCALE[i + 1]))
+    return tuple(int(round((1 - f) * a + f * b))
+                 for a, b in zip(SWEEP_SCALE[i], SWEEP_SCALE[i + 1]))
 
 
 MARGIN_AXIS_MAX_PCT = 500.0
@@ -133,6 +134,22 @@ def _margin_range(trajs: Sequence[Trajectory]) -> tuple[float, float]:
     lo = min(-band, 50.0 * np.floor(m.min() / 50.0)) if m.size else -band
     hi = max(band, 50.0 * np.ceil(m.max() / 50.0)) if m.size else band
     return float(max(lo, -100.0)), float(min(hi, MARGIN_AXIS_MAX_PCT))
+
+
+def _sweep_systems(trajs: Sequence[Trajectory], keys: Sequence[str]):
+    """Which runs of a sweep the System view shows: the first run of each value of the first
+    key that differs (at most SWEEP_3D_MAX values, evenly picked, the last always), each named
+    by that value. Returns (tags, shown, the values in order)."""
+    firsts = [naming.first_value(t.case, keys) for t in trajs]
+    values = list(dict.fromkeys(firsts))
+    step = -(-len(values) // SWEEP_3D_MAX)
+    picked = set(values[::step]) | {values[-1]}
+    shown, seen = [], set()
+    for v in firsts:
+        shown.append(v in picked and v not in seen)
+        seen.add(v)
+    tags = [(v, "") if show else ("", "") for v, show in zip(firsts, shown)]
+    return tags, shown, values
 
 
 def scene(trajs: Sequence[Trajectory], recons: Sequence[Reconstruction] = ()) -> Scene:
@@ -155,21 +172,12 @@ def scene(trajs: Sequence[Trajectory], recons: Sequence[Reconstruction] = ()) ->
                  for t in trajs)
     spacing = 1.9 * max(t.case.canopy.diameter_m * t.case.canopy.projected_diameter_ratio
                         for t in trajs) + 8.0   # room for the names between the canopies
-    # side by side, not stacked: compared runs in a row, a sweep as a wall (rows by the
-    # first value that differs, columns by the rest)
+    # side by side, not stacked: every compared run; a sweep's runs one per swept value
     tags = [(label, "") if several else ("", "") for label in labels]
     in_3d = [True] * len(trajs)
     row_names: list[str] = []
-    if sweep:   # one system per value of the first key that differs, named by it
-        parts = [naming.row_and_column(t.case, keys) for t in trajs]
-        row_names = list(dict.fromkeys(p[0] for p in parts))
-        step = -(-len(row_names) // SWEEP_3D_MAX)
-        shown = set(row_names[::step]) | {row_names[-1]}
-        seen: set[str] = set()
-        for i, p in enumerate(parts):
-            in_3d[i] = p[0] in shown and p[0] not in seen
-            seen.add(p[0])
-        tags = [(p[0], "") if show else ("", "") for p, show in zip(parts, in_3d)]
+    if sweep:
+        tags, in_3d, row_names = _sweep_systems(trajs, keys)
     slots = np.cumsum(in_3d) - 1
     offsets = framing.row_offsets([int(s) for s in slots], spacing)
     key = (f"purple → yellow: {naming.span(row_names[0], row_names[-1])}"
@@ -264,8 +272,8 @@ def write_rrd(sc: Scene, path: str | Path, *, overwrite: bool = True,
 
 
 def interesting_time(sc: Scene) -> float:
-    """The time a still of the scene shows: the first run's largest tilt in the transient
-    window, once its trail is full (:func:`framing.interesting_time`)."""
+    """The time a still of the scene shows: the first run's moment in the common transient
+    window (:func:`framing.interesting_time`: the completed cone, or the largest swing)."""
     return framing.interesting_time(sc.runs[0][1], sc.window_s)
 
 

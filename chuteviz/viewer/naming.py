@@ -59,7 +59,8 @@ def _inert(flat: dict) -> set[str]:
     out = set()
     if not flat.get("resonance.shedding_force_coefficient"):
         out.add("resonance.seed")
-    if flat.get("wind.turbulence.intensity") == "none" and not flat.get("wind.turbulence.sigma_m_s"):
+    if (flat.get("wind.turbulence.intensity") == "none"
+            and not flat.get("wind.turbulence.sigma_m_s")):
         out.add("wind.turbulence.seed")
     return out
 
@@ -95,12 +96,11 @@ def run_labels(cases: Sequence[Case]) -> list[str]:
     return [", ".join(_value(k, f[k]) for k in keys) for f in flats]
 
 
-def row_and_column(case: Case, keys: Sequence[str]) -> tuple[str, str]:
-    """A sweep run's first differing value (its row in the System view) and the rest (its
-    column): ``("L 45 m", "as-published, seed 2")``."""
-    flat = _flat(case_to_dict(case))
-    parts = [_value(k, flat.get(k)) for k in keys]
-    return (parts[0] if parts else case.name), ", ".join(parts[1:])
+def first_value(case: Case, keys: Sequence[str]) -> str:
+    """A sweep run's value of the first key that differs (``L 45 m``), or its case name."""
+    if not keys:
+        return case.name
+    return _value(keys[0], _flat(case_to_dict(case)).get(keys[0]))
 
 
 def span(first: str, last: str) -> str:

@@ -229,7 +229,7 @@ def _log_system_static(rec: rr.RecordingStream, style: RunStyle, case) -> None:
     above, below = style.tags
     where = [p for p, text in (([0.0, 0.0, skirt + 0.42 * dp + 6.0], above),
                                ([0.0, 0.0, -6.0], below)) if text]
-    if where:   # several runs: name each system (a sweep: its row and its column)
+    if where:   # several runs: name each system (a sweep: by the value it differs in)
         rec.log(f"{base}/name", rr.Points3D(where, radii=[-0.1], colors=[style.color],
                                             labels=[t for t in (above, below) if t]),
                 static=True)

@@ -7,9 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 from _paper import Row, pyplot, standalone
+from matplotlib.lines import Line2D
 
 import chuteviz
 from chuteviz.analysis import metrics as m
+from chuteviz.reports.figures import plain_log
 
 ST_RANGE = (0.119, 0.17, 0.221)   # seed IV.E: St = 0.17 +- 30 %
 
@@ -78,12 +80,19 @@ def run(study) -> list[Row]:
                                 ("r" if lv == 0.17 else "orange") for lv in levels],
                         linewidths=[1.6 if lv == 0.17 else 1.0 for lv in levels])
         ax.clabel(cs, fontsize=7, fmt="%.3g")
-        ax.plot(st_map.trajectory_x, st_map.trajectory_altitude_m / 1e3, color="c", lw=1.8,
-                label=f"{preset} trajectory")
+        ax.plot(st_map.trajectory_x, st_map.trajectory_altitude_m / 1e3, color="c", lw=1.8)
+        # a log airspeed axis: the contours that matter sit at low speed
+        ax.set_xscale("log")
+        plain_log(ax.xaxis)
         ax.set(xlabel="airspeed [m/s]", ylabel="altitude [km]",
-               xlim=(0, 1.3 * float(np.max(st_map.trajectory_x))),
+               xlim=(float(st_map.x[0]), 1.3 * float(np.max(st_map.trajectory_x))),
                title=f"Fig. {fig_st}: critical Strouhal number, {where}")
-        ax.legend(fontsize=7)
+        ax.legend(handles=[
+            Line2D([], [], color="r", lw=1.6, label="St_crit = 0.17 (the seed's red)"),
+            Line2D([], [], color="orange", lw=1.0,
+                   label=f"St_crit = {ST_RANGE[0]:g}, {ST_RANGE[-1]:g} (±30 %)"),
+            Line2D([], [], color="0.6", lw=1.0, label="other St_crit contours"),
+            Line2D([], [], color="c", lw=1.8, label=f"{preset} trajectory")], fontsize=7)
         img_st = study.save(fig, f"fig{fig_st}-critical-strouhal-{where.lower()}.png")
         rows.append(Row(
             fig_st, ("\"The intersection of the 0.17 Critical Strouhal number (red) and the "

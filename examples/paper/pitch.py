@@ -42,12 +42,10 @@ def run(study) -> list[Row]:
     for q_kpa in range(2, 13, 2):
         mach = np.sqrt(2 * q_kpa * 1e3 / rho) / c
         ax.plot(mach, h / 1e3, color="0.6", lw=0.7, ls=":")
-        # label each isobar at its highest point inside the axes (Mach < 2.7, below 76 km)
-        inside = np.flatnonzero((mach < 2.7) & (h < 76e3) & (h > 4e3))
-        if inside.size:
-            k = inside[-1]
-            ax.text(mach[k], h[k] / 1e3, f"{q_kpa} kPa", fontsize=7, color="0.4",
-                    ha="left", va="bottom", clip_on=True)
+        # labels on a diagonal, 2 kPa at 33 km down to 12 kPa at 8 km, so none overlap
+        k = int(np.argmin(np.abs(h - (33e3 - 2.5e3 * (q_kpa - 2)))))
+        ax.text(mach[k] + 0.05, h[k] / 1e3, f"{q_kpa} kPa", fontsize=7, color="0.4",
+                ha="left", va="center", clip_on=True)
     ax.set(xlabel="Mach", ylabel="altitude [km]", xlim=(0, 3.0), ylim=(0, 80),
            title="Fig. 1: Mach vs altitude, q isobars 2:2:12 kPa")
     ax.legend(fontsize=7)
