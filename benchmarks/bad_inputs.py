@@ -129,6 +129,9 @@ def judge(code: int, err: str, words: str) -> str:
 
 
 def main() -> int:
+    import argparse
+
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         prepare(d)

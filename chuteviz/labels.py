@@ -64,7 +64,8 @@ def unit_of(key: str) -> str:
     return next((u for suffix, u in UNITS if leaf.endswith(suffix)), "")
 
 
-def _fallback(key: str) -> str:
+def plain_name(key: str) -> str:
+    """A key's last part without its unit suffix, in words (``gusts 0 magnitude``)."""
     leaf = key.rsplit(".", 1)[-1]
     for suffix, _ in UNITS:
         if leaf.endswith(suffix):
@@ -76,7 +77,7 @@ def _fallback(key: str) -> str:
 def key_label(key: str) -> str:
     """``payload mass m_p [kg]`` for ``payload.mass_kg``; other keys from their last part."""
     unit = unit_of(key)
-    name = CASE_KEYS.get(key, _fallback(key))
+    name = CASE_KEYS.get(key, plain_name(key))
     return f"{name} [{unit}]" if unit else name
 
 
@@ -85,5 +86,5 @@ def metric_label(name: str, km: bool = True) -> str:
     unit = unit_of(name) or ("-" if name.startswith(("coning", "cg_")) else "")
     if km and unit == "m":
         unit = "km"
-    text = METRIC_NAMES.get(name, _fallback(name))
+    text = METRIC_NAMES.get(name, plain_name(name))
     return f"{text} [{unit}]" if unit else text

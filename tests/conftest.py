@@ -41,3 +41,12 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.get_closest_marker("viewer") or item.get_closest_marker("cli"):
             item.add_marker(pytest.mark.slow)
+
+
+@pytest.fixture(scope="session")
+def reader(tmp_path_factory):
+    """A fresh copy of the repository in which the README's demo has run; it runs the
+    documented commands (tests/docs_reader.py), each once in the whole session."""
+    from docs_reader import make_reader
+
+    return make_reader(tmp_path_factory.mktemp("docs"))

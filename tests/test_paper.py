@@ -1,7 +1,8 @@
 """examples/paper/: the figure-by-figure reproduction of the seed (docs/paper-reproduction.md).
 
-The reduced version (--quick: every other sweep value, one turbulence seed, 2 Hz logs) runs
-the whole set; the checks below hold its numbers to independent references where one exists.
+The README's own command, ``python examples/paper/reproduce.py -o out/paper``, run once per
+session in the documentation reader's copy (tests/docs_reader.py), gives the output checked
+here; the checks hold its numbers to independent references where one exists.
 """
 
 import json
@@ -17,12 +18,17 @@ REPO = Path(__file__).resolve().parents[1]
 VERDICTS = {"reproduced", "partly", "not reproduced"}
 
 
+README_COMMAND = "python examples/paper/reproduce.py -o out/paper"
+
+
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("paper") / "out"
-    r = subprocess.run([sys.executable, "examples/paper/reproduce.py", "-o", str(out), "--quick"],
-                       cwd=REPO, capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, r.stderr[-3000:]
+def quick(reader):
+    """The README's reproduction (the full one, not --quick) and its numbers."""
+    from docs_reader import commands
+
+    assert README_COMMAND in [c for c, _ in commands("README.md")]
+    reader.run_once(README_COMMAND, "README.md")
+    out = reader.work / "out" / "paper"
     return out, json.loads((out / "numbers.json").read_text())
 
 

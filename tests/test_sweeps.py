@@ -417,13 +417,14 @@ mcap_rate_hz = 2.0
 
 
 @pytest.mark.cli
-def test_payload_mass_example_through_the_cli(tmp_path):
-    cmd = [sys.executable, "-m", "chuteviz", "sweep", "examples/sweeps/payload-mass.toml",
-           "-o", str(tmp_path / "pm"), "--workers", "2"]
-    r = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
-    assert r.returncode == 0, r.stderr
+def test_payload_mass_example_through_the_cli(reader):
+    """The README's payload-mass sweep (run once per session by the documentation reader,
+    tests/docs_reader.py), then the same command again: it resumes."""
+    cmd = "chuteviz sweep examples/sweeps/payload-mass.toml -o out/mass/"
+    r = reader.run_once(cmd, "README.md")
+    pm = reader.work / "out" / "mass"
     assert "42 cases (42 run now" in r.stdout and "0 failed" in r.stdout
-    rows = list(csv.DictReader(open(tmp_path / "pm" / "results.csv")))
+    rows = list(csv.DictReader(open(pm / "results.csv")))
     pub = [r for r in rows if r["equations"] == "as-published"]
     con = [r for r in rows if r["equations"] == "consistent"]
     # consistent form in light turbulence: a forced response, never an onset
@@ -451,9 +452,11 @@ def test_payload_mass_example_through_the_cli(tmp_path):
             expect = np.interp(float(r["onset_altitude_m"]), prof.altitude_m[order],
                                prof.cg_fraction[order])
             assert abs(float(r["cg_fraction_at_onset"]) - expect) <= 0.01
-    assert (tmp_path / "pm" / "sweep-payload-mass_kg.png").stat().st_size > 10000
-    assert "Spread over turbulence seeds" in (tmp_path / "pm" / "summary.md").read_text()
-    r = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert (pm / "sweep-payload-mass_kg.png").stat().st_size > 10000
+    assert "Spread over turbulence seeds" in (pm / "summary.md").read_text()
+    from docs_reader import _run
+
+    r = _run(cmd, reader.work)
     assert r.returncode == 0 and "42 from an earlier run" in r.stdout
 
 

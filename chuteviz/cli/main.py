@@ -129,6 +129,11 @@ def cmd_resonance(args) -> int:
     if args.band and any(not b > 0 for b in args.band):
         raise ChutevizError(f"--band: thresholds must be > 0 % (got "
                             f"{', '.join(f'{b:g}' for b in args.band)})")
+    if args.output:   # refuse an existing output before the work, not after it
+        from chuteviz.outputs import claim_folder
+        from chuteviz.reports.resonance import OUTPUT_FILES
+
+        claim_folder(args.output, OUTPUT_FILES, overwrite=args.force)
     if Path(args.source).suffix.lower() == ".mcap":
         from chuteviz.telemetry import damage_summary, read_mcap
 
@@ -226,6 +231,11 @@ def cmd_stability(args) -> int:
 
     case = load_case(args.case, overrides=args.set, equations=args.equations)
     altitudes = km_grid(args.altitudes_km, "--altitudes-km") if args.altitudes_km else None
+    if args.output:   # refuse an existing output before the work, not after it
+        from chuteviz.outputs import claim_folder
+
+        claim_folder(args.output, sa.MAP_FILES if args.map else sa.PROFILE_FILES,
+                     overwrite=args.force)
     if args.map:
         x, y = (map_axis(a) for a in args.map)
         band = km_band(args.band_km, "--band-km") if args.band_km else None

@@ -192,12 +192,17 @@ def _report_md(profile: st.ModeProfile, ivb_fn: np.ndarray, traj: Trajectory | N
     return "\n".join(lines) + "\n"
 
 
+#: The files of ``stability -o`` without and with ``--map``: claimed before the (long)
+#: computation too, so that an existing output is refused at once.
+PROFILE_FILES = ("modes.csv", "modes.png", "report.md", "stability.rrd", "modes.mcap")
+MAP_FILES = ("map.csv", "map.png", "report.md")
+
+
 def write_profile_outputs(profile: st.ModeProfile, traj: Trajectory | None, out_dir,
                           *, overwrite: bool = False) -> dict[str, Path]:
     """modes.csv, modes.png, report.md, and with a trajectory stability.rrd (the run with the
     damping plot) and modes.mcap (``/chute/modes``)."""
-    out = claim_folder(out_dir, ("modes.csv", "modes.png", "report.md", "stability.rrd",
-                                 "modes.mcap"), overwrite=overwrite)
+    out = claim_folder(out_dir, PROFILE_FILES, overwrite=overwrite)
     out.mkdir(parents=True, exist_ok=True)
     cols = profile.table()
     ivb_fn = ivb_frequency_hz(profile)
@@ -298,7 +303,7 @@ def map_figure(smap: st.StabilityMap, out: Path) -> Path | None:
 
 def write_map_outputs(smap: st.StabilityMap, out_dir, *, overwrite: bool = False,
                       elapsed_s: float | None = None) -> dict[str, Path]:
-    out = claim_folder(out_dir, ("map.csv", "map.png", "report.md"), overwrite=overwrite)
+    out = claim_folder(out_dir, MAP_FILES, overwrite=overwrite)
     out.mkdir(parents=True, exist_ok=True)
     X, Y = np.meshgrid(smap.x.values, smap.y.values)
     cols = {smap.x.key: X.ravel(), smap.y.key: Y.ravel(),

@@ -6,6 +6,7 @@ import re
 from typing import Sequence
 
 from chuteviz.case import Case, case_to_dict
+from chuteviz.labels import plain_name, unit_of
 
 #: Short names of the keys a sweep usually varies; others are named from the key itself.
 SHORT = {
@@ -21,8 +22,6 @@ SHORT = {
     "wind.turbulence.intensity": "turbulence",
     "equations": "",
 }
-UNITS = (("_m_s", "m/s"), ("_kg_m2", "kg m²"), ("_deg_s", "deg/s"), ("_deg", "°"),
-         ("_kg", "kg"), ("_m", "m"), ("_s", "s"), ("_hz", "Hz"), ("_pa", "Pa"))
 MAX_KEYS = 3   # more differences than this: the runs are different cases, named by case name
 _SWEEP_NAME = re.compile(r"-\d{5}$")   # the names run_sweep gives its cases
 
@@ -39,10 +38,9 @@ def _flat(data, prefix=""):
 
 
 def _value(key: str, v) -> str:
-    leaf = key.rsplit(".", 1)[-1]
-    name = SHORT.get(key, re.sub(r"_(m_s|kg_m2|deg_s|deg|kg|m|s|hz|pa)$", "", leaf)
-                     .replace("_", " "))
-    unit = next((u for suffix, u in UNITS if leaf.endswith(suffix)), "")
+    name = SHORT.get(key, plain_name(key))
+    unit = unit_of(key)
+    unit = "°" if unit == "deg" else unit
     if isinstance(v, float):
         text = f"{v:g}"
     elif isinstance(v, list):
