@@ -31,17 +31,19 @@ from chuteviz.viewer.recording import DEG, SERIES, band_colors
 
 
 def row_by_row(traj, style, vscale, n: int, path: Path) -> float:
-    """The same entities and values as log_run_samples, one rr.log per entity per sample."""
+    """The same entities and values as log_run_samples, one rr.log per entity per sample
+    (the trails as one two-point strip per sample, joining it to the one before)."""
     rec = rr.RecordingStream("chuteviz-bench", recording_id=str(uuid.uuid4()))
     rec.save(str(path))
     c = {k: np.asarray(v) for k, v in traj.columns.items()}
     name = style.name
     bands = band_colors(c["altitude_m"])
+    prev: dict = {}
     t0 = time.perf_counter()
     for i in range(n):
         rec.set_time("sim_time", duration=float(c["time_s"][i]))
         rec.set_time("altitude_m", sequence=int(round(c["altitude_m"][i])))
-        for group, qty, column, scale, _ in SERIES:
+        for group, qty, column, scale, *_ in SERIES:
             rec.log(f"/runs/{name}/{group}/{qty}", rr.Scalars(float(c[column][i]) * scale))
         cg = np.array([c["cg_east_m"][i], c["cg_north_m"][i], c["altitude_m"][i]])
         pay = np.array([c["payload_east_m"][i], c["payload_north_m"][i],
@@ -51,19 +53,25 @@ def row_by_row(traj, style, vscale, n: int, path: Path) -> float:
         quat = [c["quat_x"][i], c["quat_y"][i], c["quat_z"][i], c["quat_w"][i]]
         rec.log(f"/system/{name}/payload", rr.Transform3D(translation=pay, quaternion=quat))
         axis = (can - pay) / np.linalg.norm(can - pay)
-        rec.log(f"/system/{name}/trace", rr.Points3D([can + style.tip_beyond_cp_m * axis],
-                                                     radii=[-2.5]))
+        tip = can + style.tip_beyond_cp_m * axis
+        rec.log(f"/system/{name}/trace", rr.LineStrips3D([[prev.get("tip", tip), tip]],
+                                                         radii=[-1.5]))
+        prev["tip"] = tip
         rec.log(f"/system/{name}/wind", rr.Arrows3D(
             origins=[can + [0, 0, 12]],
             vectors=[[c["wind_east_m_s"][i], c["wind_north_m_s"][i], 0]]))
         w = cg / [1.0, 1.0, vscale]
         rec.log(f"/world/{name}/now", rr.Points3D([w], radii=[-6.0]))
-        rec.log(f"/world/{name}/flown", rr.Points3D([w], radii=[-1.5], colors=[bands[i]]))
+        rec.log(f"/world/{name}/flown", rr.LineStrips3D([[prev.get("w", w), w]], radii=[-2.0],
+                                                        colors=[bands[i]]))
+        prev["w"] = w
         for plot, (xc, yc) in (("angles", ("yaw_rad", "pitch_rad")),
                                ("rates", ("yaw_rate_rad_s", "pitch_rate_rad_s"))):
             xy = [c[xc][i] * DEG, -c[yc][i] * DEG]
             rec.log(f"/phase/{plot}/{name}/trace",
-                    rr.Points2D([xy], radii=[-1.2], colors=[bands[i]]))
+                    rr.LineStrips2D([[prev.get(plot, xy), xy]], radii=[-1.0],
+                                    colors=[bands[i]]))
+            prev[plot] = xy
             rec.log(f"/phase/{plot}/{name}/now", rr.Points2D([xy], radii=[-5.0]))
     rec.flush()
     rec.disconnect()

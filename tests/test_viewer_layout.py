@@ -104,3 +104,18 @@ def test_many_runs_make_a_sweep_view(runs):
                for s, _ in sc.runs)
     assert sc.colour_key == "purple → yellow: mass 500 → 900 kg"
     assert len({s.color for s, _ in sc.runs}) == 12
+
+
+def test_trail_pieces_cover_the_run_and_join():
+    """The 0.5 s pieces the trails are drawn from: every sample in one, each piece starting
+    where the previous ended (one line), rows padded by repeating their last sample."""
+    from chuteviz.viewer.recording import SEGMENT_S, segments
+
+    t = np.r_[np.arange(0.0, 10.0, 0.05), 10.013]   # a 20 Hz grid and an off-grid impact
+    idx = segments(t)
+    assert idx[0, 0] == 0 and idx[-1, -1] == len(t) - 1
+    assert np.all(idx[1:, 0] == idx[:-1, -1])            # joined
+    assert np.all(np.diff(idx, axis=1) >= 0)             # in order, padding repeats
+    assert set(np.unique(idx)) == set(range(len(t)))     # nothing left out
+    span = t[idx[:, -1]] - t[idx[:, 0]]
+    assert np.all(span <= SEGMENT_S + 0.05 + 1e-12)

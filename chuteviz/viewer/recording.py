@@ -258,24 +258,31 @@ def _log_system_static(rec: rr.RecordingStream, style: RunStyle, case) -> None:
 SEGMENT_S = 0.5
 
 
-def segments(time_s: np.ndarray) -> list[np.ndarray]:
-    """Sample indices of consecutive SEGMENT_S pieces of a run, each one sample longer so
-    that the pieces join into one line."""
+def segments(time_s: np.ndarray) -> np.ndarray:
+    """Sample indices of consecutive SEGMENT_S pieces of a run, (pieces, k): each piece one
+    sample longer than its span so that the pieces join into one line, and padded to a common
+    length k by repeating its last sample (a regular array converts ~6x faster than a list of
+    strips)."""
     t = np.asarray(time_s, dtype=float)
     if len(t) < 2:
-        return [np.arange(len(t))] if len(t) else []
+        return np.zeros((0, 2), dtype=np.int64)
     piece = np.floor((t - t[0]) / SEGMENT_S).astype(np.int64)
     starts = np.flatnonzero(np.r_[True, piece[1:] != piece[:-1]])
-    ends = np.r_[starts[1:] + 1, len(t)]
-    return [np.arange(a, min(b, len(t))) for a, b in zip(starts, ends) if min(b, len(t)) - a > 1]
+    stops = np.minimum(np.r_[starts[1:] + 1, len(t)], len(t))
+    keep = stops - starts > 1
+    starts, stops = starts[keep], stops[keep]
+    if not len(starts):
+        return np.zeros((0, 2), dtype=np.int64)
+    k = int(np.max(stops - starts))
+    return np.minimum(starts[:, None] + np.arange(k)[None, :], (stops - 1)[:, None])
 
 
 def _strips(rec, path, idx_of, pieces, points, colors=None):
     """One line strip per piece, at its last sample's time."""
     kind = rr.LineStrips3D if points.shape[1] == 3 else rr.LineStrips2D
-    kw = {"strips": [points[p] for p in pieces]}
+    kw = {"strips": points[pieces]}
     if colors is not None:
-        kw["colors"] = colors[[p[-1] for p in pieces]]
+        kw["colors"] = colors[pieces[:, -1]]
     rec.send_columns(path, indexes=idx_of, columns=kind.columns(**kw).partition(
         np.ones(len(pieces), np.int32)))
 
@@ -287,7 +294,7 @@ def log_run_samples(rec: rr.RecordingStream, style: RunStyle, cols: Mapping[str,
     t = np.asarray(cols["time_s"])
     h = np.asarray(cols["altitude_m"])
     pieces = segments(t)
-    last = np.array([p[-1] for p in pieces], dtype=np.int64)
+    last = pieces[:, -1]
     piece_idx = indexes({"time_s": t[last], "altitude_m": h[last]})
     for group, qty, column, scale, _, _ in SERIES:
         if not style.plots(group, qty):
@@ -307,7 +314,7 @@ def log_run_samples(rec: rr.RecordingStream, style: RunStyle, cols: Mapping[str,
                          columns=rr.Transform3D.columns(translation=payload, quaternion=quat))
         axis = canopy - payload
         axis /= np.linalg.norm(axis, axis=1)[:, None]
-        if pieces:
+        if len(pieces):
             _strips(rec, f"{base}/trace", piece_idx, pieces,
                     canopy + style.tip_beyond_cp_m * axis)
         wind = np.column_stack([cols["wind_east_m_s"], cols["wind_north_m_s"],
@@ -320,13 +327,13 @@ def log_run_samples(rec: rr.RecordingStream, style: RunStyle, cols: Mapping[str,
     wbase = f"/world/{style.name}"
     bands = band_colors(h) if style.band_colored else None
     _points(rec, f"{wbase}/now", idx, world)
-    if pieces:
+    if len(pieces):
         _strips(rec, f"{wbase}/flown", piece_idx, pieces, world, bands)
     for plot, (xc, yc) in (("angles", ("yaw_rad", "pitch_rad")),
                            ("rates", ("yaw_rate_rad_s", "pitch_rate_rad_s"))):
         xy = np.column_stack([np.asarray(cols[xc]) * DEG, -np.asarray(cols[yc]) * DEG])
         pbase = f"/phase/{plot}/{style.name}"
-        if pieces:
+        if len(pieces):
             _strips(rec, f"{pbase}/trace", piece_idx, pieces, xy, bands)
         _points(rec, f"{pbase}/now", idx, xy)
 
