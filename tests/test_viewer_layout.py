@@ -119,3 +119,12 @@ def test_trail_pieces_cover_the_run_and_join():
     assert set(np.unique(idx)) == set(range(len(t)))     # nothing left out
     span = t[idx[:, -1]] - t[idx[:, 0]]
     assert np.all(span <= SEGMENT_S + 0.05 + 1e-12)
+
+
+def test_a_gust_sweep_is_named_by_the_gust():
+    """Keys inside a list of tables (the gusts) are compared one by one, as the sweep file
+    names them, not as the whole list."""
+    cases = [load_case("gust-25-cross", {"wind.gusts[0].magnitude_m_s": mag,
+                                         "wind.gusts[0].direction_deg": d, "name": f"g-{k:05d}"})
+             for k, (mag, d) in enumerate(((1.0, 0.0), (25.0, 90.0)))]
+    assert naming.run_labels(cases) == ["gust 1 m/s, gust from 0°", "gust 25 m/s, gust from 90°"]

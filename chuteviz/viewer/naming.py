@@ -20,6 +20,9 @@ SHORT = {
     "initial.altitude_m": "release",
     "wind.turbulence.seed": "seed",
     "wind.turbulence.intensity": "turbulence",
+    "wind.gusts[0].magnitude_m_s": "gust",
+    "wind.gusts[0].direction_deg": "gust from",
+    "wind.gusts[0].onset_altitude_m": "gust at",
     "equations": "",
 }
 MAX_KEYS = 3   # more differences than this: the runs are different cases, named by case name
@@ -27,11 +30,15 @@ _SWEEP_NAME = re.compile(r"-\d{5}$")   # the names run_sweep gives its cases
 
 
 def _flat(data, prefix=""):
+    """Dotted keys as sweeps write them: ``wind.gusts[0].magnitude_m_s``."""
     out = {}
     for k, v in data.items():
         key = f"{prefix}{k}"
         if isinstance(v, dict):
             out.update(_flat(v, key + "."))
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            for i, item in enumerate(v):
+                out.update(_flat(item, f"{key}[{i}]."))
         else:
             out[key] = v
     return out
