@@ -24,7 +24,7 @@ CASE_KEYS = {
     "wind.turbulence.intensity": "turbulence",
     "wind.gusts[0].magnitude_m_s": "gust magnitude",
     "wind.gusts[0].direction_deg": "gust direction",
-    "wind.gusts[0].altitude_m": "gust altitude",
+    "wind.gusts[0].onset_altitude_m": "gust onset altitude",
     "wind.gusts[0].duration_s": "gust duration",
     "resonance.strouhal": "Strouhal number St",
     "equations": "equations",
@@ -65,7 +65,8 @@ def unit_of(key: str) -> str:
 
 
 def plain_name(key: str) -> str:
-    """A key's last part without its unit suffix, in words (``gusts 0 magnitude``)."""
+    """A key's last part without its unit suffix, in words (``magnitude`` for
+    ``wind.gusts[0].magnitude_m_s``)."""
     leaf = key.rsplit(".", 1)[-1]
     for suffix, _ in UNITS:
         if leaf.endswith(suffix):
@@ -74,11 +75,15 @@ def plain_name(key: str) -> str:
     return re.sub(r"\[(\d+)\]", r" \1", leaf).replace("_", " ")
 
 
+def key_name(key: str) -> str:
+    """``payload mass m_p`` for ``payload.mass_kg``; other keys from their last part."""
+    return CASE_KEYS.get(key, plain_name(key))
+
+
 def key_label(key: str) -> str:
-    """``payload mass m_p [kg]`` for ``payload.mass_kg``; other keys from their last part."""
+    """An axis label: ``payload mass m_p [kg]`` for ``payload.mass_kg``."""
     unit = unit_of(key)
-    name = CASE_KEYS.get(key, plain_name(key))
-    return f"{name} [{unit}]" if unit else name
+    return f"{key_name(key)} [{unit}]" if unit else key_name(key)
 
 
 def metric_label(name: str, km: bool = True) -> str:

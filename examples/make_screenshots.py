@@ -19,7 +19,7 @@ import tempfile
 from pathlib import Path
 
 import chuteviz
-from chuteviz import telemetry, viewer
+from chuteviz import viewer
 from chuteviz.viewer import app
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "images"
@@ -58,13 +58,9 @@ def main() -> None:
     for name, (cases, all_tabs) in _cases().items():
         if args.only and name not in args.only:
             continue
-        logs = []
-        for k, case in enumerate(cases):
-            logs.append(work / f"{name}-{k}.mcap")
-            chuteviz.simulate(case, sinks=[telemetry.McapWriter(logs[-1])])
-        rrd = viewer.replay(logs, output=work / f"{name}.rrd").rrd
-        moment = app.interesting_time(app.scene(app.load_runs(logs)))
-        shot = viewer.render(rrd, args.output / f"{name}.png", at_time_s=moment,
+        sc = app.scene([chuteviz.simulate(case) for case in cases])
+        rrd = app.write_rrd(sc, work / f"{name}.rrd")
+        shot = viewer.render(rrd, args.output / f"{name}.png", at_time_s=app.interesting_time(sc),
                              all_tabs=all_tabs)
         for png in [shot.png, *shot.tabs.values()]:
             _shrink(png)

@@ -98,7 +98,7 @@ def test_many_runs_make_a_sweep_view(runs):
     labels = [s.label for s, _ in sc.runs]
     assert labels[:4] == ["mass 500 kg"] * 4 and labels[-1] == "mass 900 kg"
     shown = [s for s, _ in sc.runs if s.in_3d]
-    assert [s.tags[0] for s in shown] == ["mass 500 kg", "mass 700 kg", "mass 900 kg"]
+    assert [s.name_3d for s in shown] == ["mass 500 kg", "mass 700 kg", "mass 900 kg"]
     assert len({s.offset_m for s in shown}) == 3
     assert all(s.plots("angles", "alpha_deg") and not s.plots("angles", "pitch_deg")
                for s, _ in sc.runs)

@@ -21,8 +21,7 @@ def run_demo(recordings: str | Path = "recordings", viewer: bool = True,
     """
     from chuteviz import telemetry
     from chuteviz.cli.format import compile_kernels, format_summary
-    from chuteviz.viewer import has_display, render, replay, vulkan_available
-    from chuteviz.viewer.framing import interesting_time
+    from chuteviz.viewer import has_display, replay, vulkan_available
 
     out = Path(recordings)
     claim_folder(out, [f"{n}.{ext}" for n in DEMO_CASES for ext in ("mcap", "rrd", "png")],
@@ -44,13 +43,13 @@ def run_demo(recordings: str | Path = "recordings", viewer: bool = True,
         return written
     can_render = vulkan_available()
     for name, traj in zip(DEMO_CASES, trajs):
-        result = replay([traj], output=out / f"{name}.rrd", overwrite=True)
+        result = replay([traj], output=out / f"{name}.rrd", overwrite=True,
+                        screenshot=out / f"{name}.png" if can_render else None)
         written[f"{name}.rrd"] = result.rrd
         line = f"wrote {result.rrd}"
-        if can_render:
-            png = render(result.rrd, out / f"{name}.png", at_time_s=interesting_time(traj)).png
-            written[f"{name}.png"] = png
-            line += f" and {png}"
+        if result.png is not None:
+            written[f"{name}.png"] = result.png
+            line += f" and {result.png}"
         print(line)
     if can_render:
         print(f"no display here: the PNGs above are the replays; to interact, serve one to a "

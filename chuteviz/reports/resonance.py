@@ -9,7 +9,7 @@ import numpy as np
 
 from chuteviz.analysis.resonance import Map, Report
 from chuteviz.outputs import claim_folder
-from chuteviz.reports.figures import pyplot
+from chuteviz.reports.figures import nice_ticks, plain_log, pyplot
 from chuteviz.reports.tables import write_columns, write_rows
 from chuteviz.simulation.trajectory import Trajectory
 
@@ -44,8 +44,6 @@ def _frequency_figure(plt, report: Report, out: Path) -> Path:
         ax.axhspan(bot / 1e3, top / 1e3, color="magenta", alpha=0.15,
                    label=f"|margin| ≤ {thr:g} %" if k == 0 else None)
     ax.set_xscale("log")
-    from chuteviz.reports.figures import plain_log
-
     plain_log(ax.xaxis)
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("altitude [km]")
@@ -90,8 +88,6 @@ def _map_figure(plt, report: Report, m: Map, out: Path) -> Path:
     """A critical Strouhal (altitude x velocity) or Reynolds (altitude x St) map."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
-
-    from chuteviz.reports.figures import nice_ticks, plain_log
 
     ins, name = report.inputs, report.case.name
     band = max(report.thresholds_pct)

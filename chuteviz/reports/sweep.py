@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from chuteviz.labels import key_label, metric_label
+from chuteviz.labels import key_label, key_name, metric_label, unit_of
 from chuteviz.outputs import atomic
 from chuteviz.reports.figures import pyplot
 from chuteviz.reports.tables import cell, write_rows
@@ -144,10 +144,8 @@ def _spread_section(spec: SweepSpec, rows: list[dict]) -> list[str]:
 def _label(key_values: dict) -> str:
     """A line group's legend: ``equations as-published, payload mass m_p 500 kg``."""
     def one(k, v):
-        name = key_label(k)
-        unit = name[name.rfind("[") + 1:-1] if name.endswith("]") else ""
-        name = name[:name.rfind(" [")] if unit else name
-        return f"{name} {cell(v)}" + (f" {unit}" if unit else "")
+        unit = unit_of(k)
+        return f"{key_name(k)} {cell(v)}" + (f" {unit}" if unit else "")
 
     return ", ".join(one(k, v) for k, v in key_values.items()) or "all cases"
 

@@ -190,6 +190,14 @@ class Trajectory:
     def names(self) -> tuple[str, ...]:
         return tuple(self.columns)
 
+    def tilt_trace(self) -> tuple[np.ndarray, np.ndarray]:
+        """The symmetry axis's horizontal components (east, north) [-]: the trace whose shape
+        tells planar pitching (a line) from coning (a ring)."""
+        c = self.columns
+        length = c["payload_to_cg_m"] + c["canopy_to_cg_m"]
+        return ((c["canopy_east_m"] - c["payload_east_m"]) / length,
+                (c["canopy_north_m"] - c["payload_north_m"]) / length)
+
     def decimated(self, every: int) -> "Trajectory":
         """Every ``every``-th sample, always keeping the last (ground contact), as a new
         trajectory with the same case and statistics (for compact sweep logs)."""

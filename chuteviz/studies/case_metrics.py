@@ -88,14 +88,6 @@ def disturbance_m_s(traj: Trajectory) -> np.ndarray:
 NEUTRAL_ZETA = 1e-3
 
 
-def tilt_trace(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
-    """The symmetry axis's horizontal components (east, north) [-]: the trace whose shape
-    tells planar pitching (a line) from coning (a ring)."""
-    length = traj.payload_to_cg_m + traj.canopy_to_cg_m
-    return ((traj.canopy_east_m - traj.payload_east_m) / length,
-            (traj.canopy_north_m - traj.payload_north_m) / length)
-
-
 def linear_crossing_m(case: Case) -> tuple[float, str]:
     """(altitude where the linearised descent turns unstable, and "" or the status that
     replaces "stable" when it never does: "neutral" or "no-trim")."""
@@ -138,7 +130,7 @@ def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) 
     out["cg_fraction_at_onset"] = (float(traj.cg_fraction[onset.index])
                                    if onset.status == "growing" else float("nan"))
     out["max_tilt_10_0km_deg"] = m.band_maximum(h, tilt, 10000.0, 0.0)
-    tilt_e, tilt_n = tilt_trace(traj)
+    tilt_e, tilt_n = traj.tilt_trace()
     for band in m.BANDS:
         sel = band.contains(h)
         out[f"max_alpha_{band.tag}_deg"] = m.band_maximum(h, alpha, band.top_m, band.bottom_m)

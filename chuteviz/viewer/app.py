@@ -82,6 +82,7 @@ class Scene:
 
     camera: framing.Camera
     window_s: tuple[float, float]
+    moment_s: float      # what a still shows (framing.interesting_time of the first run)
     y_ranges: dict       # plot group -> y range, whole descent (recording.plot_ranges)
     window_ranges: dict  # the same over the transient window
     sweep: bool = False
@@ -125,21 +126,23 @@ def sweep_color(k: int, n: int) -> tuple[int, int, int]:
 MARGIN_AXIS_MAX_PCT = 500.0
 
 
-def _margin_range(trajs: Sequence[Trajectory]) -> tuple[float, float]:
+def _margin_range(trajs: Sequence[Trajectory]) -> tuple[float, float, bool]:
     """The margin plot's y range [%]: the data rounded out to 50 %, at least twice the band,
-    at most -100 to MARGIN_AXIS_MAX_PCT (a margin beyond +500 % is far from resonance)."""
+    at most -100 to MARGIN_AXIS_MAX_PCT (a margin beyond +500 % is far from resonance); and
+    whether the data goes above that top."""
     m = np.concatenate([t.frequency_margin_pct for t in trajs])
     m = m[np.isfinite(m)]
     band = 2.0 * MARGIN_BAND_PCT
     lo = min(-band, 50.0 * np.floor(m.min() / 50.0)) if m.size else -band
     hi = max(band, 50.0 * np.ceil(m.max() / 50.0)) if m.size else band
-    return float(max(lo, -100.0)), float(min(hi, MARGIN_AXIS_MAX_PCT))
+    clipped = bool(m.size) and float(m.max()) > MARGIN_AXIS_MAX_PCT
+    return float(max(lo, -100.0)), float(min(hi, MARGIN_AXIS_MAX_PCT)), clipped
 
 
 def _sweep_systems(trajs: Sequence[Trajectory], keys: Sequence[str]):
     """Which runs of a sweep the System view shows: the first run of each value of the first
     key that differs (at most SWEEP_3D_MAX values, evenly picked, the last always), each named
-    by that value. Returns (tags, shown, the values in order)."""
+    by that value. Returns (3D names, shown, the values in order)."""
     firsts = [naming.first_value(t.case, keys) for t in trajs]
     values = list(dict.fromkeys(firsts))
     step = -(-len(values) // SWEEP_3D_MAX)
@@ -148,8 +151,8 @@ def _sweep_systems(trajs: Sequence[Trajectory], keys: Sequence[str]):
     for v in firsts:
         shown.append(v in picked and v not in seen)
         seen.add(v)
-    tags = [(v, "") if show else ("", "") for v, show in zip(firsts, shown)]
-    return tags, shown, values
+    names = [v if show else "" for v, show in zip(firsts, shown)]
+    return names, shown, values
 
 
 def scene(trajs: Sequence[Trajectory], recons: Sequence[Reconstruction] = ()) -> Scene:
@@ -173,11 +176,11 @@ def scene(trajs: Sequence[Trajectory], recons: Sequence[Reconstruction] = ()) ->
     spacing = 1.9 * max(t.case.canopy.diameter_m * t.case.canopy.projected_diameter_ratio
                         for t in trajs) + 8.0   # room for the names between the canopies
     # side by side, not stacked: every compared run; a sweep's runs one per swept value
-    tags = [(label, "") if several else ("", "") for label in labels]
+    names_3d = [label if several else "" for label in labels]
     in_3d = [True] * len(trajs)
     row_names: list[str] = []
     if sweep:
-        tags, in_3d, row_names = _sweep_systems(trajs, keys)
+        names_3d, in_3d, row_names = _sweep_systems(trajs, keys)
     slots = np.cumsum(in_3d) - 1
     offsets = framing.row_offsets([int(s) for s in slots], spacing)
     key = (f"purple → yellow: {naming.span(row_names[0], row_names[-1])}"
@@ -190,25 +193,25 @@ def scene(trajs: Sequence[Trajectory], recons: Sequence[Reconstruction] = ()) ->
                               shade=1.0 if sweep else COMPARE_SHADES[k],
                               width=1.5 if sweep else COMPARE_WIDTHS[k], sweep=sweep,
                               offset_m=offsets[i], label=label if several else "",
-                              band_colored=not several, tags=tags[i],
+                              band_colored=not several, name_3d=names_3d[i],
                               text_labels=not sweep or i == 0, in_3d=in_3d[i]), t))
     onames = unique_names([f"recon-{slug(r.name)}" for r in recons])
     height = max(float(np.max(t.altitude_m) - np.min(t.altitude_m)) for t in trajs)
     width = max(float(max(np.ptp(t.cg_east_m), np.ptp(t.cg_north_m))) for t in trajs)
     window = framing.common_window(trajs)
     first_style, first = runs[0]
+    moment = framing.interesting_time(first, window)
     camera = (framing.row_camera([o for o, show in zip(offsets, in_3d) if show], extent)
               if several else
-              framing.system_camera(first, first_style.tip_beyond_cp_m, extent,
-                                    framing.interesting_time(first, window)))
+              framing.system_camera(first, first_style.tip_beyond_cp_m, extent, moment))
     y_ranges = plot_ranges(runs, recons)
-    y_ranges["margin"] = decade_range(*_margin_range(trajs))
+    lo, hi, clipped = _margin_range(trajs)
+    y_ranges["margin"] = decade_range(lo, hi)
     y_ranges["damping"] = (-1.05, 1.05)
-    top = max(float(np.nanmax(t.frequency_margin_pct, initial=-np.inf)) for t in trajs)
     return Scene(runs, list(zip(onames, recons)), vertical_scale(height, width),
-                 phase_limits(trajs, recons, window), camera, window, y_ranges,
+                 phase_limits(trajs, recons, window), camera, window, moment, y_ranges,
                  plot_ranges(runs, recons, window), sweep,
-                 MARGIN_AXIS_MAX_PCT if top > MARGIN_AXIS_MAX_PCT else 0.0, key)
+                 MARGIN_AXIS_MAX_PCT if clipped else 0.0, key)
 
 
 def log_scene(rec: rr.RecordingStream, sc: Scene) -> None:
@@ -274,7 +277,7 @@ def write_rrd(sc: Scene, path: str | Path, *, overwrite: bool = True,
 def interesting_time(sc: Scene) -> float:
     """The time a still of the scene shows: the first run's moment in the common transient
     window (:func:`framing.interesting_time`: the completed cone, or the largest swing)."""
-    return framing.interesting_time(sc.runs[0][1], sc.window_s)
+    return sc.moment_s
 
 
 @dataclass

@@ -6,7 +6,8 @@ Pure functions of a trajectory (no Rerun): the blueprint and the screenshots use
   first sample whose tilt reaches a tenth of the run's peak until the rates have stayed below
   0.1 deg/s for 60 s after that peak (the settle rule of ``analysis.metrics``), between 60 s
   and 300 s long. It is the second time axis of the replay, beside the whole descent.
-* :func:`interesting_time` is the largest tilt in that window once the 60 s trail is full.
+* :func:`interesting_time` is the moment a still shows: the window's end when its last 60 s
+  are a cone (the ring complete), else the largest tilt once the 60 s trail is full.
 * :func:`system_camera` looks at the cone from above its axis when the symmetry axis turns
   one way round the vertical (coning index >= 0.5, ``analysis.metrics.coning_index``), and at
   the swing plane side-on otherwise (the principal axis of the axis-tip trace).
@@ -62,21 +63,13 @@ def common_window(trajs: Sequence[Trajectory]) -> tuple[float, float]:
     return start, start + length
 
 
-def _axis(traj: Trajectory) -> np.ndarray:
-    """Unit symmetry axis, payload to canopy, (n, 3) east, north, up."""
-    axis = np.column_stack([traj.canopy_east_m - traj.payload_east_m,
-                            traj.canopy_north_m - traj.payload_north_m,
-                            traj.canopy_altitude_m - traj.payload_altitude_m])
-    return axis / np.linalg.norm(axis, axis=1)[:, None]
-
-
 def coning_over(traj: Trajectory, start_s: float, end_s: float) -> float:
-    """The coning index of the axis tilt between two times (NaN for no motion)."""
+    """The coning index of the axis tilt trace between two times (NaN for no motion)."""
     sel = (traj.time_s >= start_s) & (traj.time_s <= end_s)
     if np.count_nonzero(sel) < 3:
         return float("nan")
-    axis = _axis(traj)[sel]
-    return metrics.coning_index(axis[:, 0], axis[:, 1])
+    east, north = traj.tilt_trace()
+    return metrics.coning_index(east[sel], north[sel])
 
 
 def interesting_time(traj: Trajectory, window: tuple[float, float] | None = None) -> float:
@@ -102,16 +95,23 @@ class Camera:
     position: tuple[float, float, float]
     target: tuple[float, float, float]
     up: tuple[float, float, float]
-    kind: str   # "cone from above", "swing plane side-on" or "row of runs"
+    kind: str   # "cone from above", "swing plane side-on" or "runs side by side"
 
 
-def axis_tip(traj: Trajectory, tip_beyond_cp_m: float) -> np.ndarray:
-    """The traced symmetry-axis tip relative to the CG, (n, 3) [m] east, north, up."""
-    cg = np.column_stack([traj.cg_east_m, traj.cg_north_m, traj.altitude_m])
-    payload = np.column_stack([traj.payload_east_m, traj.payload_north_m,
-                               traj.payload_altitude_m]) - cg
-    canopy = np.column_stack([traj.canopy_east_m, traj.canopy_north_m,
-                              traj.canopy_altitude_m]) - cg
+def positions(cols) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(CG, payload, canopy), each (n, 3) [m] east, north, up: the CG in the world, the
+    payload and canopy relative to it. ``cols``: a trajectory or a block of its columns."""
+    cg = np.column_stack([cols["cg_east_m"], cols["cg_north_m"], cols["altitude_m"]])
+    payload = np.column_stack([cols["payload_east_m"], cols["payload_north_m"],
+                               cols["payload_altitude_m"]]) - cg
+    canopy = np.column_stack([cols["canopy_east_m"], cols["canopy_north_m"],
+                              cols["canopy_altitude_m"]]) - cg
+    return cg, payload, canopy
+
+
+def axis_tip(payload: np.ndarray, canopy: np.ndarray, tip_beyond_cp_m: float) -> np.ndarray:
+    """The traced symmetry-axis tip, ``tip_beyond_cp_m`` beyond the canopy CP along the
+    axis, from the payload and canopy positions of :func:`positions` [m]."""
     axis = canopy - payload
     axis /= np.linalg.norm(axis, axis=1)[:, None]
     return canopy + tip_beyond_cp_m * axis
@@ -126,7 +126,8 @@ def system_camera(traj: Trajectory, tip_beyond_cp_m: float, extent_m: float,
     sel = (t >= at - TRAIL_S) & (t <= at)
     if np.count_nonzero(sel) < 3:
         sel = np.ones(len(t), bool)
-    tip = axis_tip(traj, tip_beyond_cp_m)[sel]
+    _, payload, canopy = positions(traj)
+    tip = axis_tip(payload[sel], canopy[sel], tip_beyond_cp_m)
     xy = tip[:, :2] - tip[:, :2].mean(axis=0)
     index = coning_over(traj, at - TRAIL_S, at)
     d = 1.7 * extent_m
@@ -156,12 +157,11 @@ def row_offsets(slots: Sequence[int], spacing_m: float) -> list[tuple[float, flo
 
 
 def row_camera(offsets: Sequence[tuple[float, float, float]], extent_m: float) -> Camera:
-    """A camera from the south that fits a row of systems."""
+    """A camera from the south that fits a row of systems (:func:`row_offsets`, along east):
+    far enough for the row's width and for a system's height with room for its name."""
     xs = [o[0] for o in offsets]
-    zs = [o[2] for o in offsets]
     width = max(xs) - min(xs) + extent_m
-    height = max(zs) - min(zs) + 1.3 * extent_m
-    d = max(1.25 * width, 1.6 * height, 1.7 * extent_m)
-    target = (0.5 * (max(xs) + min(xs)), 0.0, 0.5 * (max(zs) + min(zs)) + 0.45 * extent_m)
+    d = max(1.25 * width, 2.08 * extent_m)
+    target = (0.5 * (max(xs) + min(xs)), 0.0, 0.45 * extent_m)
     return Camera((target[0], -d, target[2] + 0.12 * d), target, (0.0, 0.0, 1.0),
                   "runs side by side")

@@ -165,7 +165,7 @@ class RunStyle:
     offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # where it stands in the System view
     label: str = ""                # display name (what differs from the other runs)
     band_colored: bool = True      # phase traces and path flown coloured by altitude band
-    tags: tuple[str, str] = ("", "")   # 3D labels (above the canopy, below the payload)
+    name_3d: str = ""              # the name above its canopy in the System view
     text_labels: bool = True       # the CG and world-path labels (off for a sweep)
     in_3d: bool = True             # drawn in the System view (a sweep: one run per value)
 
@@ -226,13 +226,10 @@ def _log_system_static(rec: rr.RecordingStream, style: RunStyle, case) -> None:
     dome = geometry.canopy_dome(dp, skirt)
     base = f"/system/{style.name}"
     rec.log(base, rr.Transform3D(translation=style.offset_m), static=True)
-    above, below = style.tags
-    where = [p for p, text in (([0.0, 0.0, skirt + 0.42 * dp + 6.0], above),
-                               ([0.0, 0.0, -6.0], below)) if text]
-    if where:   # several runs: name each system (a sweep: by the value it differs in)
-        rec.log(f"{base}/name", rr.Points3D(where, radii=[-0.1], colors=[style.color],
-                                            labels=[t for t in (above, below) if t]),
-                static=True)
+    if style.name_3d:   # several runs: name each system (a sweep: by the value it differs in)
+        rec.log(f"{base}/name", rr.Points3D([[0.0, 0.0, skirt + 0.42 * dp + 6.0]],
+                                            radii=[-0.1], colors=[style.color],
+                                            labels=[style.name_3d]), static=True)
     rec.log(f"{base}/payload/canopy", rr.Mesh3D(
         vertex_positions=dome.vertices, triangle_indices=dome.triangles,
         vertex_normals=dome.normals, albedo_factor=style.color + (255,)), static=True)
@@ -302,21 +299,15 @@ def log_run_samples(rec: rr.RecordingStream, style: RunStyle, cols: Mapping[str,
         v = np.asarray(cols[column])
         rec.send_columns(f"/runs/{style.name}/{group}/{qty}", indexes=idx,
                          columns=rr.Scalars.columns(scalars=v * scale if scale != 1.0 else v))
-    cg = np.column_stack([cols["cg_east_m"], cols["cg_north_m"], h])
-    payload = np.column_stack([cols["payload_east_m"], cols["payload_north_m"],
-                               cols["payload_altitude_m"]]) - cg
-    canopy = np.column_stack([cols["canopy_east_m"], cols["canopy_north_m"],
-                              cols["canopy_altitude_m"]]) - cg
+    cg, payload, canopy = framing.positions(cols)
     quat = np.column_stack([cols["quat_x"], cols["quat_y"], cols["quat_z"], cols["quat_w"]])
     base = f"/system/{style.name}"
     if style.in_3d:
         rec.send_columns(f"{base}/payload", indexes=idx,
                          columns=rr.Transform3D.columns(translation=payload, quaternion=quat))
-        axis = canopy - payload
-        axis /= np.linalg.norm(axis, axis=1)[:, None]
         if len(pieces):
             _strips(rec, f"{base}/trace", piece_idx, pieces,
-                    canopy + style.tip_beyond_cp_m * axis)
+                    framing.axis_tip(payload, canopy, style.tip_beyond_cp_m))
         wind = np.column_stack([cols["wind_east_m_s"], cols["wind_north_m_s"],
                                 cols["wind_up_m_s"]])
         if np.any(wind):

@@ -111,9 +111,7 @@ def at_altitude(altitude_m, values, where_m):
 
 def plot_tilt_trace(ax, traj, sel, color, title) -> None:
     """The axis tilt trace (east against north, degrees) of the samples ``sel``."""
-    from chuteviz.studies.case_metrics import tilt_trace
-
-    east, north = tilt_trace(traj)
+    east, north = traj.tilt_trace()
     ax.plot(np.degrees(east[sel]), np.degrees(north[sel]), color=color, lw=0.6)
     ax.set(title=title, xlabel="axis tilt east [deg]", ylabel="axis tilt north [deg]")
     ax.set_aspect("equal", adjustable="datalim")
