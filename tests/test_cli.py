@@ -103,14 +103,19 @@ def test_a_slow_first_run_says_it_is_compiling(capsys):
     assert err == "compiling ...\n"
 
 
-def test_resonance_says_when_it_wrote_no_figures(tmp_path):
-    """Without matplotlib (the [plots] extra) the report, tables and recording are written
-    and the command says that no figures were."""
+@pytest.mark.parametrize("argv", [
+    ["resonance", "msl-mars"],
+    ["stability", "baseline", "--map", "payload.mass_kg=400:3000:3", "canopy.diameter_m=20:40:3"],
+])
+def test_reports_say_when_they_wrote_no_figures(tmp_path, argv):
+    """Without matplotlib (the [plots] extra) the report, tables and recording are written,
+    with no traceback, and the command says that no figures were."""
+    out = str(tmp_path / "out")
     code = ("import sys; sys.modules['matplotlib'] = None; from chuteviz.cli import main; "
-            f"sys.exit(main(['resonance', 'msl-mars', '-o', {str(tmp_path / 'msl')!r}]))")
+            f"sys.exit(main({argv + ['-o', out]!r}))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO,
                        timeout=300)
     assert r.returncode == 0, r.stderr
     assert "no figures: matplotlib is not installed (pip install -e '.[plots]')" in r.stdout
-    assert (tmp_path / "msl" / "report.md").exists()
-    assert not list((tmp_path / "msl").glob("*.png"))
+    assert (tmp_path / "out" / "report.md").exists()
+    assert not list((tmp_path / "out").glob("*.png"))

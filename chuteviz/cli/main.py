@@ -20,6 +20,7 @@ from chuteviz.errors import ChutevizError, OutputExistsError
 #: ``chuteviz info`` exit codes for a log it could read but that is not whole (2 is an error).
 EXIT_TRUNCATED = 3
 EXIT_DAMAGED = 4
+NO_FIGURES = "  no figures: matplotlib is not installed (pip install -e '.[plots]')"
 
 
 def cmd_cases(args) -> int:
@@ -158,7 +159,7 @@ def cmd_resonance(args) -> int:
         print(f"  wrote {len(files)} files to {args.output} (report.md, CSV tables, "
               + (f"{len(pngs)} figures, " if pngs else "") + "resonance.rrd)")
         if not pngs:
-            print("  no figures: matplotlib is not installed (pip install -e '.[plots]')")
+            print(NO_FIGURES)
     return 0
 
 
@@ -261,6 +262,8 @@ def cmd_stability(args) -> int:
         if args.output:
             files = sa.write_map_outputs(smap, args.output, overwrite=args.force, elapsed_s=wall)
             print(f"  wrote {', '.join(p.name for p in files.values())} to {args.output}")
+        if "figure" not in files:
+            print(NO_FIGURES)
         return 0
     if args.band_km:
         raise ChutevizError("--band-km applies to --map")
@@ -275,6 +278,8 @@ def cmd_stability(args) -> int:
         traj = simulate(case)
         files = sa.write_profile_outputs(profile, traj, args.output, overwrite=args.force)
         print(f"  wrote {', '.join(p.name for p in files.values())} to {args.output}")
+        if "figure" not in files:
+            print(NO_FIGURES)
     return 0
 
 

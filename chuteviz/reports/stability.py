@@ -10,9 +10,10 @@ import numpy as np
 
 from chuteviz.analysis import stability as st
 from chuteviz.analysis.metrics import BANDS
+from chuteviz.labels import key_label
 from chuteviz.outputs import claim_folder
 from chuteviz.physics import shedding
-from chuteviz.reports.figures import pyplot
+from chuteviz.reports.figures import nice_ticks, pyplot
 from chuteviz.reports.tables import write_columns
 from chuteviz.simulation.packing import resonance_inputs
 from chuteviz.simulation.trajectory import Trajectory
@@ -242,14 +243,11 @@ def write_profile_outputs(profile: st.ModeProfile, traj: Trajectory | None, out_
 def map_figure(smap: st.StabilityMap, out: Path) -> Path | None:
     """The least damping ratio in the band and the crossing altitude over the map's two
     keys, with round colour-bar ticks and the keys' names and units on the axes."""
-    from matplotlib.colors import TwoSlopeNorm
-
-    from chuteviz.labels import key_label
-    from chuteviz.reports.figures import nice_ticks
-
     plt = pyplot()
     if plt is None:
         return None
+    from matplotlib.colors import TwoSlopeNorm
+
     X, Y = np.meshgrid(smap.x.values, smap.y.values)
     top, bot = smap.band_m
     z = smap.min_damping_ratio
