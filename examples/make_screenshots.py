@@ -53,6 +53,10 @@ def main() -> None:
     ap.add_argument("-o", "--output", type=Path, default=OUT)
     ap.add_argument("--only", nargs="+", metavar="NAME", help="just these pictures")
     args = ap.parse_args()
+    unknown = sorted(set(args.only or ()) - set(_cases()))
+    if unknown:
+        ap.error(f"--only: no picture named {', '.join(unknown)}; choose from "
+                 f"{', '.join(_cases())}")
     args.output.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp())
     for name, (cases, all_tabs) in _cases().items():

@@ -322,3 +322,10 @@ def test_viewers_listen_on_loopback_only(tmp_path):
     # and the wrapper that makes the SDK's spawned viewers bind to loopback
     text = open(headless.bound_executable()).read()
     assert "--bind 127.0.0.1" in text
+
+
+def test_screenshot_example_names_an_unknown_picture():
+    r = subprocess.run([sys.executable, "examples/make_screenshots.py", "--only", "bogus"],
+                       cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "--only: no picture named bogus; choose from pitch-10" in r.stderr
+    assert "Traceback" not in r.stderr
