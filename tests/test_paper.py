@@ -89,3 +89,17 @@ def test_the_published_page_covers_every_figure():
     assert sorted(figs) == list(range(1, 32))
     for src in re.findall(r'<img src="([^"]+)"', md):
         assert (REPO / "docs" / src).is_file(), src
+
+
+def test_without_matplotlib_it_says_which_extra_to_install(tmp_path):
+    """After the README's first command only (no [plots] extra): one line naming the fix,
+    no traceback, nothing written."""
+    code = ("import runpy, sys; sys.modules['matplotlib'] = None; "
+            f"sys.argv = ['reproduce.py', '-o', {str(tmp_path / 'p')!r}]; "
+            "runpy.run_path('examples/paper/reproduce.py', run_name='__main__')")
+    r = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.strip() == ("reproduce.py: the figures need matplotlib; install the plots "
+                                "extra: pip install -e '.[plots]'")
+    assert not (tmp_path / "p").exists()

@@ -1,7 +1,7 @@
 """Every figure of the seed paper (Figs. 1-31), under both equation forms.
 
-    python examples/paper/reproduce.py -o out/paper            # about 3 minutes on 2 cores
-    python examples/paper/reproduce.py -o out/paper --quick    # reduced, about 1 minute
+    python examples/paper/reproduce.py -o out/paper            # about 100 s on 2 cores
+    python examples/paper/reproduce.py -o out/paper --quick    # reduced, about 35 s
     python examples/paper/reproduce.py -o out/paper --publish docs --force
 
 Writes OUT/paper-reproduction.md (one row per figure: the seed's claim, chuteviz's numbers
@@ -12,6 +12,12 @@ tables in OUT/sweeps/. docs/paper-reproduction.md is this script's output (--pub
 
 import sys
 from pathlib import Path
+
+try:   # every figure needs it, so say so before anything runs
+    import matplotlib  # noqa: F401
+except ImportError:
+    sys.exit("reproduce.py: the figures need matplotlib; install the plots extra: "
+             "pip install -e '.[plots]'")
 
 sys.path.insert(0, str(Path(__file__).parent))
 
