@@ -57,3 +57,25 @@ def test_bad_tables_are_refused_with_the_reason(tmp_path, body, match):
     path.write_text(body)
     with pytest.raises(DataFileError, match=match):
         aero.load(str(path))
+
+
+def test_pchip_is_scipys_pchip():
+    """chuteviz's own PCHIP (so that loading a table does not import scipy) against
+    scipy.interpolate.PchipInterpolator, the independent implementation: the preset tables
+    to the bit, and random tables (monotone runs, extrema, flat stretches, uneven spacing,
+    two points) to 1e-12 of the data's range."""
+    from scipy.interpolate import PchipInterpolator
+
+    grid = np.arange(0.0, 180.0 + 0.05, aero.GRID_STEP_DEG)
+    for name in aero.PRESETS:
+        tab = aero.load(name)
+        for col in ("c_t", "c_n"):
+            x, y = tab.alpha_deg, getattr(tab, col)
+            assert np.array_equal(aero.pchip(x, y, grid), PchipInterpolator(x, y)(grid))
+    rng = np.random.default_rng(7)
+    for n in (2, 3, 5, 40):
+        x = np.concatenate([[0.0], np.sort(rng.uniform(1.0, 179.0, n - 2)), [180.0]])
+        y = rng.normal(size=n)
+        y[n // 2:n // 2 + 2] = y[n // 2]  # a flat stretch
+        np.testing.assert_allclose(aero.pchip(x, y, grid), PchipInterpolator(x, y)(grid),
+                                   rtol=0, atol=1e-12 * np.ptp(y))

@@ -312,7 +312,7 @@ def test_samples_due_at_release_beyond_one_tile_are_flushed_not_overrun():
     t, h, k_out, n, status = dyn.integrate(
         y, np.zeros(dyn.NY), True, 0.0, 0.01, 1.0, 0, 1e-14, out, 0, 1e-8, 1e-8, 1.0,
         packed.params, packed.atm, packed.aero, packed.wind, packed.gusts,
-        np.full(0, np.nan), np.zeros(3, dtype=np.int64), np.zeros(2))
+        np.full(0, np.nan), np.zeros(3, dtype=np.int64), np.zeros(2), dyn.work_array())
     assert n == k_out == 101 and status == dyn.S_BUFFER_FULL
     np.testing.assert_allclose(out[dyn.O_TIME, :n], np.arange(n) * 1e-14, rtol=0, atol=1e-28)
     assert np.all(out[dyn.O_CG_E, :n] == 0.0) and np.all(np.isnan(out[:, n:]))
@@ -355,18 +355,97 @@ def test_angle_of_attack_at_the_cg_drops_the_rotation_term():
 
 
 def test_an_output_too_big_for_memory_is_refused_before_the_run():
-    """1 kHz over pitch-10's ~2400 s descent is ~1.9 GiB of output (54 columns x 8 bytes,
-    doubled for the buffer's growth); with 1 GB available the run is refused up front. The
-    descent-time estimate (IV.B steady descent, integrated over the altitude) is within 2 %
-    of the simulated descent for the Earth presets."""
+    """1 kHz over pitch-10's ~2400 s descent is ~1.2 GiB of output (54 columns x 8 bytes,
+    plus 25 % capacity slack); with 1 GB available the run is refused up front. Streamed with
+    20 Hz kept (``retain_hz``, what ``simulate -o`` does) it needs 1/50 of that and is not.
+    The descent-time estimate (IV.B steady descent, integrated over the altitude) is within
+    2 % of the simulated descent for the Earth presets."""
+    from chuteviz.physics.outputs import OUTPUT_NAMES
     from chuteviz.simulation.run import check_output_memory, expected_descent_s
 
     case = load_case("pitch-10", {"solver.output_rate_hz": 1000.0})
     need = check_output_memory(case, available_bytes=64e9)
-    assert abs(need - 2 * 1000.0 * expected_descent_s(case) * 54 * 8) <= 1e-6 * need
+    assert len(OUTPUT_NAMES) == 54
+    assert abs(need - 1.25 * 1000.0 * expected_descent_s(case) * 54 * 8) <= 1e-6 * need
     with pytest.raises(chuteviz.ChutevizError, match="solver.output_rate_hz.*GiB"):
         check_output_memory(case, available_bytes=1e9)
+    streamed = check_output_memory(case, available_bytes=1e9, retain_hz=20.0)
+    assert abs(streamed - need / 50) <= 1e-6 * need
     for name in ("pitch-10", "droptest-ringsail"):
         c = load_case(name)
         t = chuteviz.simulate(c).time_s[-1]
         assert abs(expected_descent_s(c) / t - 1) <= 0.02
+
+
+def test_a_streamed_run_keeps_what_a_run_at_the_retained_rate_gives():
+    """``retain_hz`` (``simulate -o``) reuses the output array from segment to segment and
+    keeps every k-th sample: at 100 Hz with 20 Hz kept, the sink receives every 100 Hz sample
+    of the plain 100 Hz run (bit-identical) and the trajectory holds the 20 Hz run's samples
+    (the steps do not depend on the output rate; the sample times k/100 and k/20 agree to
+    1e-12 s, the states to 1e-9 of each column's range) and the same ground contact."""
+    case = load_case("gust-25-cross", {"solver.output_rate_hz": 100.0})
+    plain = chuteviz.simulate(case)
+    at20 = chuteviz.simulate(load_case("gust-25-cross"))
+    sink = _Collect()
+    kept = chuteviz.simulate(case, sinks=[sink], retain_hz=20.0)
+    assert kept.metadata["decimated_every"] == 5 and kept.sample_rate_hz == 20.0
+    assert kept.metadata["samples_streamed"] == len(plain)
+    assert len(kept) == len(at20)
+    for name in plain.names:
+        np.testing.assert_array_equal(np.concatenate([b[name] for b in sink.blocks]),
+                                      plain[name])
+        scale = max(np.ptp(at20[name]), 1e-300)
+        np.testing.assert_allclose(kept[name], at20[name], rtol=0, atol=1e-9 * scale,
+                                   err_msg=name)
+    np.testing.assert_array_equal(kept.time_s[-1], plain.time_s[-1])
+    import dataclasses
+
+    def printed(traj):  # the summary text without the solver line (its wall time)
+        return str(dataclasses.replace(traj.summary(), solver=None))
+
+    assert printed(kept) == printed(at20)
+
+
+def test_a_run_longer_than_its_estimate_continues_in_a_new_block(monkeypatch):
+    """The output array is sized from the descent-time estimate; a run that outlasts it (here
+    forced by a 1 % estimate) continues in further arrays, joined once: bit-identical."""
+    from chuteviz.simulation import run as run_mod
+
+    case = load_case("coning-trim15")
+    plain = chuteviz.simulate(case)
+    monkeypatch.setattr(run_mod, "_CAPACITY_SLACK", 0.01)
+    grown = chuteviz.simulate(case)
+    for name in plain.names:
+        np.testing.assert_array_equal(plain[name], grown[name])
+
+
+def test_wind_lookup_is_linear_interpolation_in_both_tables():
+    """The kernel's allocation-free lookup of the wind profile (by altitude) and of the
+    turbulence field (by air path) against numpy.interp at 2000 random points, including
+    both ends and beyond them (clamped), to 1e-12 m/s."""
+    from chuteviz.physics import dynamics as dyn
+    from chuteviz.simulation import pack
+
+    case = load_case("pitch-10", {
+        "wind.altitude_m": [0.0, 2000.0, 30000.0, 90000.0], "wind.east_m_s": [3.0, 7.0, 40.0, 10.0],
+        "wind.north_m_s": [0.0, 1.0, -5.0, 2.0], "wind.turbulence.intensity": "severe",
+        "wind.turbulence.seed": 3})
+    pk = pack(case)
+    nh = int(pk.params[dyn.P_WIND_ROWS])
+    alt, path = pk.wind[:nh], pk.wind[nh:]
+    assert len(path) > 100
+    rng = np.random.default_rng(1)
+    hs = np.concatenate([rng.uniform(-100.0, 95000.0, 2000), alt[:, 0]])
+    ss = np.concatenate([rng.uniform(-10.0, path[-1, 0] + 10.0, 2000), path[:len(alt), 0]])
+    none = np.zeros((0, 6))
+    got = np.array([dyn._wind(0.0, h, s, pk.params, pk.wind, none, np.zeros(0))[:3]
+                    for h, s in zip(hs, ss)])
+
+    def at(x, table, col):
+        return np.interp(x, np.ascontiguousarray(table[:, 0]), np.ascontiguousarray(table[:, col]))
+
+    sh, sv = at(hs, alt, dyn.WIND_SIGMA_H), at(hs, alt, dyn.WIND_SIGMA_V)
+    expect = np.column_stack([at(hs, alt, 1) + sh * at(ss, path, 1),
+                              at(hs, alt, 2) + sh * at(ss, path, 2),
+                              sv * at(ss, path, dyn.WIND_UP)])
+    np.testing.assert_allclose(got, expect, rtol=0, atol=1e-12)

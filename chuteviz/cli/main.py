@@ -32,6 +32,11 @@ def cmd_cases(args) -> int:
     return 0
 
 
+#: The rate of the samples ``simulate -o`` keeps in memory for its summary [Hz]; the log
+#: gets every sample at the case's output rate.
+SUMMARY_RATE_HZ = 20.0
+
+
 def cmd_simulate(args) -> int:
     from pathlib import Path
 
@@ -60,10 +65,12 @@ def cmd_simulate(args) -> int:
         sinks.append(McapWriter(args.output, overwrite=args.force,
                                 compression=args.compression, attachments=extra))
     compile_kernels()
-    traj = simulate(case, sinks=sinks)
+    # a log holds every sample; memory holds 20 Hz of them, for the summary (docs/telemetry.md)
+    traj = simulate(case, sinks=sinks, retain_hz=SUMMARY_RATE_HZ if args.output else None)
     print(format_summary(traj))
     if args.output:
-        print(f"  telemetry               {args.output} ({len(traj)} samples per channel)")
+        n = traj.metadata.get("samples_streamed", len(traj))
+        print(f"  telemetry               {args.output} ({n} samples per channel)")
     return 0
 
 

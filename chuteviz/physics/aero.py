@@ -28,7 +28,6 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from chuteviz.csvtable import read_numeric_csv
 from chuteviz.errors import DataFileError
@@ -106,9 +105,55 @@ class CanopyAero:
         return out
 
 
+def _pchip_edge(h0, h1, m0, m1):
+    """End slope of the PCHIP: the one-sided three-point estimate, limited so that it keeps
+    the sign of the end secant and is at most 3 times it (Fritsch & Carlson)."""
+    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    if np.sign(d) != np.sign(m0):
+        return 0.0
+    if np.sign(m0) != np.sign(m1) and abs(d) > 3.0 * abs(m0):
+        return 3.0 * m0
+    return d
+
+
+def pchip(x, y, at):
+    """The piecewise cubic Hermite interpolant of Fritsch & Carlson (1980), the slopes a
+    weighted harmonic mean of the neighbouring secants (zero at a local extremum), evaluated
+    at ``at``. It is the algorithm of ``scipy.interpolate.PchipInterpolator``, written here
+    so that loading a table does not import scipy (tests/test_aero.py compares the two).
+
+    Parameters
+    ----------
+    x : (n,) array, increasing; y : (n,) array; at : array within [x[0], x[-1]]
+    """
+    x, y, at = (np.asarray(v, dtype=np.float64) for v in (x, y, at))
+    hk = np.diff(x)
+    mk = np.diff(y) / hk
+    d = np.zeros_like(y)
+    if len(x) == 2:
+        d[:] = mk[0]
+    else:
+        smk = np.sign(mk)
+        flat = (smk[1:] != smk[:-1]) | (mk[1:] == 0) | (mk[:-1] == 0)
+        w1 = 2.0 * hk[1:] + hk[:-1]
+        w2 = hk[1:] + 2.0 * hk[:-1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            whmean = (w1 / mk[:-1] + w2 / mk[1:]) / (w1 + w2)
+            d[1:-1] = np.where(flat, 0.0, 1.0 / whmean)
+        d[0] = _pchip_edge(hk[0], hk[1], mk[0], mk[1])
+        d[-1] = _pchip_edge(hk[-1], hk[-2], mk[-1], mk[-2])
+    # power-form cubic on each interval, c3 s^3 + c2 s^2 + c1 s + c0, s = at - x[i]
+    t = (d[:-1] + d[1:] - 2.0 * mk) / hk
+    c3 = t / hk
+    c2 = (mk - d[:-1]) / hk - t
+    i = np.clip(np.searchsorted(x, at, side="right") - 1, 0, len(x) - 2)
+    s = at - x[i]
+    return y[:-1][i] + d[:-1][i] * s + c2[i] * s**2 + c3[i] * s**3
+
+
 def _resample(alpha_deg, values):
     grid = np.arange(0.0, 180.0 + 0.5 * GRID_STEP_DEG, GRID_STEP_DEG)
-    return np.ascontiguousarray(PchipInterpolator(alpha_deg, values)(grid))
+    return np.ascontiguousarray(pchip(alpha_deg, values, grid))
 
 
 def load_table(path: str | Path) -> CanopyAero:

@@ -121,19 +121,19 @@ WIND_UP = 3
 WIND_COLUMNS = 5
 SHAPE_STEP, SHAPE_ONE_MINUS_COS, SHAPE_RAMP = 0.0, 1.0, 2.0
 
-_cg_split = njit(cache=True, error_model="numpy")(_mass.cg_split)
-_total_inertia = njit(cache=True, error_model="numpy")(_mass.total_inertia)
-_pendulum_ratio = njit(cache=True, error_model="numpy")(_res.pendulum_ratio)
+_cg_split = njit(cache=True, error_model="numpy", _nrt=False)(_mass.cg_split)
+_total_inertia = njit(cache=True, error_model="numpy", _nrt=False)(_mass.total_inertia)
+_pendulum_ratio = njit(cache=True, error_model="numpy", _nrt=False)(_res.pendulum_ratio)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _natural_frequency(rho, v, mp, ip, cdap, mc, ic, cdac, app, L, g):
     """f_n [Hz] from :func:`chuteviz.resonance.pendulum_ratio`; NaN if not restoring."""
     ratio = _pendulum_ratio(rho, v, mp, ip, cdap, mc, ic, cdac, app, L, g)
     return np.sqrt(ratio) / (2.0 * np.pi) if ratio > 0.0 else np.nan
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _cell(h, p, n):
     """Grid cell and weight of altitude h [m] above ground in the atmosphere table. Clamped:
     the integrator checks the range on every accepted state (see :func:`out_of_range`)."""
@@ -143,14 +143,14 @@ def _cell(h, p, n):
     return i, x - i
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _density(h, p, atm):
     """Density [kg/m^3] at altitude h [m] above ground."""
     i, f = _cell(h, p, atm.shape[0])
     return (1.0 - f) * atm[i, 0] + f * atm[i + 1, 0]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _atm(h, p, atm):
     """Density, speed of sound, viscosity and temperature at altitude h [m] above ground."""
     i, f = _cell(h, p, atm.shape[0])
@@ -159,7 +159,34 @@ def _atm(h, p, atm):
             g * atm[i, 2] + f * atm[i + 1, 2], g * atm[i, 3] + f * atm[i + 1, 3])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
+def _locate(table, lo, hi, x):
+    """Row i and weight f of x in the ascending column 0 of ``table[lo:hi]`` such that
+    table[i] + f (table[i + 1] - table[i]) interpolates it; clamped to the end rows (as
+    ``np.interp``). Bisection, no allocation."""
+    if hi - lo == 1 or x <= table[lo, 0]:
+        return lo, 0.0
+    if x >= table[hi - 1, 0]:
+        return hi - 1, 0.0
+    a, b = lo, hi - 1
+    while b - a > 1:
+        m = (a + b) // 2
+        if table[m, 0] <= x:
+            a = m
+        else:
+            b = m
+    return a, (x - table[a, 0]) / (table[a + 1, 0] - table[a, 0])
+
+
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
+def _lerp(table, i, f, col):
+    """table[i, col] + f (table[i + 1, col] - table[i, col]); table[i, col] when f == 0."""
+    if f == 0.0:
+        return table[i, col]
+    return table[i, col] + f * (table[i + 1, col] - table[i, col])
+
+
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _wind(t, h, s, p, wind, gusts, gust_t0):
     """East, north and up wind [m/s] at altitude h [m], air path s [m] and time t [s], and the
     gusts' time derivative [m/s^2] (profile and turbulence are steady fields: no fluid
@@ -176,16 +203,15 @@ def _wind(t, h, s, p, wind, gusts, gust_t0):
     an = 0.0
     nh = min(int(p[P_WIND_ROWS]), wind.shape[0])
     if nh > 0:
-        alt = wind[:nh]
-        we = np.interp(h, alt[:, 0], alt[:, WIND_EAST])
-        wn = np.interp(h, alt[:, 0], alt[:, WIND_NORTH])
+        i, f = _locate(wind, 0, nh, h)
+        we = _lerp(wind, i, f, WIND_EAST)
+        wn = _lerp(wind, i, f, WIND_NORTH)
         if wind.shape[0] > nh:
-            path = wind[nh:]
-            sh = np.interp(h, alt[:, 0], alt[:, WIND_SIGMA_H])
-            we += sh * np.interp(s, path[:, 0], path[:, WIND_EAST])
-            wn += sh * np.interp(s, path[:, 0], path[:, WIND_NORTH])
-            wu = np.interp(h, alt[:, 0], alt[:, WIND_SIGMA_V]) * np.interp(
-                s, path[:, 0], path[:, WIND_UP])
+            j, g = _locate(wind, nh, wind.shape[0], s)
+            sh = _lerp(wind, i, f, WIND_SIGMA_H)
+            we += sh * _lerp(wind, j, g, WIND_EAST)
+            wn += sh * _lerp(wind, j, g, WIND_NORTH)
+            wu = _lerp(wind, i, f, WIND_SIGMA_V) * _lerp(wind, j, g, WIND_UP)
     for k in range(gusts.shape[0]):
         t0 = gust_t0[k]
         if np.isnan(t0) or t < t0:
@@ -218,7 +244,7 @@ def _wind(t, h, s, p, wind, gusts, gust_t0):
     return we, wn, wu, ae, an
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _rotation(w, x, y, z):
     """Rotation matrix body -> NED (row-major 9-tuple) of the unit quaternion (w, x, y, z)."""
     return (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
@@ -226,7 +252,7 @@ def _rotation(w, x, y, z):
             2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def out_of_range(aux, p, atm, wind):
     """Check the canopy and payload (the CG lies between them) against the atmosphere table
     and the wind profile.
@@ -257,9 +283,12 @@ def out_of_range(aux, p, atm, wind):
     return 0.0, 0.0
 
 
-@njit(cache=True, error_model="numpy")
-def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux, with_aux=True):
     """Time derivative of the state, and the derived quantities, at (t, y).
+
+    ``with_aux=False`` leaves ``aux`` alone (the integrator's inner stages, whose derived
+    quantities nobody reads); the derivative is the same to the bit.
 
     Implements the seed's Section II equations with the consistent gravity-moment sign (or
     the printed one when ``p[P_PUBLISHED] == 1``); see docs/equations.md, eqs. (1)-(9).
@@ -290,7 +319,10 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux):
     m_app = p[P_APP] * _density(h_cg + l_c * r22, p, atm)
     l_p, l_c, frac = _cg_split(mp, mc, m_app, L)
     h_c = h_cg + l_c * r22
-    rho, snd, mu, temp = _atm(h_c, p, atm)
+    if with_aux:
+        rho, snd, mu, temp = _atm(h_c, p, atm)
+    else:
+        rho = _density(h_c, p, atm)
     m_app = p[P_APP] * rho
     l_p, l_c, frac = _cg_split(mp, mc, m_app, L)
     h_p = h_cg - l_p * r22
@@ -391,6 +423,8 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux):
     # shedding phase accumulator: f_PVS = St V / d_p (seed IV.B eq. 7) at the canopy airspeed
     dy[12] = 2.0 * np.pi * p[P_ST] * vc / p[P_DP]
 
+    if not with_aux:
+        return
     aux[A_H_CG] = h_cg
     aux[A_H_CANOPY] = h_c
     aux[A_H_PAYLOAD] = h_p
@@ -446,7 +480,7 @@ ST_STEPS, ST_REJECTED = STATS_NAMES.index("steps"), STATS_NAMES.index("rejected_
 ST_RHS = STATS_NAMES.index("rhs_evaluations")
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _dense(y_old, qmat, h, theta, out):
     """Dense-output state at t_old + theta h."""
     t1 = theta
@@ -458,7 +492,7 @@ def _dense(y_old, qmat, h, theta, out):
                                  + qmat[j, 3] * t4)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _normalise_quaternion(y):
     n = np.sqrt(y[8] * y[8] + y[9] * y[9] + y[10] * y[10] + y[11] * y[11])
     for j in range(8, 12):
@@ -489,7 +523,7 @@ O_FPVS, O_MARGIN, O_ST = _out("pvs_frequency_hz"), _out("frequency_margin_pct"),
 STATE_OUTPUTS = ("u_m_s", "v_m_s", "w_m_s", "yaw_rate_rad_s", "pitch_rate_rad_s")
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
     """Write one output sample into the row ``o`` (``OUTPUT_NAMES`` order, by ``O_*`` slot).
 
@@ -558,7 +592,7 @@ def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
 _TILE = 64
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _flush(tile, n, out, col):
     """Copy ``n`` row-major samples from ``tile`` to ``out[:, col:col + n]`` (blocked
     transpose: column-major stores one sample at a time cost ~6x more)."""
@@ -567,14 +601,14 @@ def _flush(tile, n, out, col):
             out[j, col + i] = tile[i, j]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _clearance(t, y, p, atm, aero, wind, gusts, gust_t0, scratch_dy, aux):
     """Height of the lowest body point (payload or canopy) above ground [m]."""
     rhs(t, y, p, atm, aero, wind, gusts, gust_t0, scratch_dy, aux)
     return min(aux[A_H_CANOPY], aux[A_H_PAYLOAD])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _range_status(aux, p, atm, wind, diag):
     """-1 if the state is inside its models, else the S_* status, with ``diag`` filled."""
     code, value = out_of_range(aux, p, atm, wind)
@@ -587,7 +621,7 @@ def _range_status(aux, p, atm, wind, diag):
     return S_WIND if code == DIAG_WIND else S_TURBULENCE
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _limit_at_step_gust_ends(t, h, gusts, gust_t0):
     """The step size h, shortened so that no step crosses the end of an active step gust (a
     discontinuity in the wind) or of a ramp (one in its rate)."""
@@ -599,7 +633,7 @@ def _limit_at_step_gust_ends(t, h, gusts, gust_t0):
     return h
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _dormand_prince_step(t, h, y, k, ytmp, ynew, scratch, aux, rtol, atol,
                          p, atm, aero, wind, gusts, gust_t0):
     """One Dormand-Prince 5(4) step from (t, y), with ``k[0]`` = f(t, y) on entry.
@@ -614,7 +648,7 @@ def _dormand_prince_step(t, h, y, k, ytmp, ynew, scratch, aux, rtol, atol,
             for m in range(s):
                 acc += _A[s, m] * k[m, j]
             ytmp[j] = y[j] + h * acc
-        rhs(t + _C[s] * h, ytmp, p, atm, aero, wind, gusts, gust_t0, scratch, aux)
+        rhs(t + _C[s] * h, ytmp, p, atm, aero, wind, gusts, gust_t0, scratch, aux, False)
         for j in range(n):
             k[s, j] = scratch[j]
     for j in range(n):
@@ -636,7 +670,7 @@ def _dormand_prince_step(t, h, y, k, ytmp, ynew, scratch, aux, rtol, atol,
     return np.sqrt(enorm / n)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _dense_coefficients(k, qmat):
     """The dense-output polynomial coefficients of the accepted step, into ``qmat``."""
     for j in range(NY):
@@ -651,7 +685,7 @@ def _dense_coefficients(k, qmat):
 EVENT_NONE, EVENT_GROUND = -2, -1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _bisect_event(kind, t, y, qmat, h, p, atm, aero, wind, gusts, gust_t0, yint, scratch,
                   aux):
     """Fraction theta of the step (t, t + h] at which an event happens, by bisection on the
@@ -675,7 +709,7 @@ def _bisect_event(kind, t, y, qmat, h, p, atm, aero, wind, gusts, gust_t0, yint,
     return hi
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _first_gust_onset(t, y, qmat, h, h_cg_new, t_event, event, p, atm, aero, wind, gusts,
                       gust_t0, yint, scratch, aux):
     """The earliest of (t_event, event) and the onsets of gusts not yet triggered whose
@@ -690,15 +724,25 @@ def _first_gust_onset(t, y, qmat, h, h_cg_new, t_event, event, p, atm, aero, win
     return t_event, event
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+def work_array() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The scratch memory of one :func:`integrate` caller (the kernel allocates nothing): the
+    output tile, the seven stages, the dense-output coefficients and five state-sized
+    vectors, each C-contiguous."""
+    return (np.empty((_TILE, NOUT)), np.empty((7, NY)), np.empty((NY, 4)),
+            np.empty((5, max(NY, NAUX))))
+
+
+@njit(cache=True, error_model="numpy", nogil=True, _nrt=False)
 def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, max_step,  # noqa: C901
-              p, atm, aero, wind, gusts, gust_t0, stats, diag):
+              p, atm, aero, wind, gusts, gust_t0, stats, diag, work):
     """Advance the state by whole steps until t >= t_end, writing output samples.
 
     Steps are never shortened to land on ``t_end``: a run split into many calls takes the
     same steps, and gives the same numbers, as one call. Output samples are written at
     t = k dt_out for k = k_out, k_out + 1, ...; the i-th sample of this call is
-    ``out[:, out0 + i]``, one row per name in ``OUTPUT_NAMES``. ``y``, ``f0`` (the derivative
+    ``out[:, out0 + i]``, one row per name in ``OUTPUT_NAMES``. ``work`` is scratch memory
+    from :func:`work_array` (nothing is allocated here, so the compiled loop needs no reference
+    counting). ``y``, ``f0`` (the derivative
     at ``y``, valid unless ``fresh``) and ``gust_t0`` are updated in place. Every accepted
     state is checked against the atmosphere and wind ranges; on leaving them ``diag`` holds
     the code and the offending altitude.
@@ -716,15 +760,13 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
     max_rows = out.shape[1] - out0
     room = int(max_step / dt_out) + 3  # samples one step can write
     rows = 0
-    tile = np.empty((_TILE, NOUT))
+    tile, k, qmat, vec = work
     tn = 0  # samples waiting in the tile
-    k = np.empty((7, n))
-    ytmp = np.empty(n)
-    ynew = np.empty(n)
-    yint = np.empty(n)
-    qmat = np.empty((n, 4))
-    scratch = np.empty(n)
-    aux = np.empty(NAUX)
+    ytmp = vec[0]
+    ynew = vec[1]
+    yint = vec[2]
+    scratch = vec[3]
+    aux = vec[4]
     status = S_SEGMENT_DONE
 
     if fresh:

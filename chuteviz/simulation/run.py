@@ -30,8 +30,10 @@ from chuteviz.simulation.packing import (
 )
 from chuteviz.simulation.trajectory import OwnedColumns, SampleBlock, SolverStats, Trajectory
 
-#: Initial output capacity [samples]; doubled when full (65536 = 55 min at 20 Hz).
-_INITIAL_CAPACITY = 65536
+#: Output capacity over the descent-time estimate (:func:`expected_descent_s`); a run that
+#: outlasts it continues in a further block of half the first's size, joined once at the end.
+_CAPACITY_SLACK = 1.25
+_MIN_CAPACITY = 256
 _ALTITUDE = OUTPUT_NAMES.index("altitude_m")
 
 
@@ -82,18 +84,26 @@ def _run_info(case: Case, packed: PackedCase) -> dict[str, Any]:
 
 class _Integration:
     """The integrator's working state for one run: the state vector, the output array (one
-    row per output column, grown by doubling) and the counters the kernel updates in place.
-    Private to :func:`simulate`, which owns it for the length of one call."""
+    row per output column) and the counters the kernel updates in place. Private to
+    :func:`simulate`, which owns it for the length of one call.
 
-    def __init__(self, packed: PackedCase, capacity: int = _INITIAL_CAPACITY):
+    Samples go into ``out``; when it is full its samples move to ``done`` (a list of
+    blocks) and a new array continues. ``columns()`` joins them once, at the end.
+    """
+
+    def __init__(self, packed: PackedCase, capacity: int):
         self.packed = packed
         self.y = packed.initial_state()
         self.f0 = np.zeros(dyn.NY)
         self.gust_t0 = np.full(len(packed.gusts), np.nan)
         self.stats = np.zeros(len(dyn.STATS_NAMES), dtype=np.int64)
         self.diag = np.zeros(2)
-        self.out = np.empty((dyn.NOUT, capacity))  # column-major: out[i] is one quantity
+        self.work = dyn.work_array()
+        self.capacity = max(int(capacity), _MIN_CAPACITY)
+        self.out = np.empty((dyn.NOUT, self.capacity))  # column-major: out[i] is one quantity
         self.n_out = 0
+        self.done: list[np.ndarray] = []
+        self.n_done = 0
         self.t, self.k_out, self.fresh = 0.0, 0, True
         self.h = min(0.01, packed.case.solver.max_step_s)
 
@@ -104,36 +114,81 @@ class _Integration:
         self.t, self.h, self.k_out, n, status = dyn.integrate(
             self.y, self.f0, self.fresh, self.t, self.h, t_target, self.k_out, dt, self.out,
             self.n_out, s.rtol, s.atol, s.max_step_s, p.params, p.atm, p.aero, p.wind,
-            p.gusts, self.gust_t0, self.stats, self.diag)
+            p.gusts, self.gust_t0, self.stats, self.diag, self.work)
         self.fresh = False
         return n, status
 
-    def grow(self) -> None:
-        grown = np.empty((dyn.NOUT, 2 * self.out.shape[1]))
-        grown[:, :self.n_out] = self.out[:, :self.n_out]
-        self.out = grown
+    def continue_in_new_block(self, keep: bool) -> None:
+        """The output array is full: keep its samples (``keep``) or drop them (they have
+        been streamed), and go on in a fresh array."""
+        if keep:
+            self.done.append(self.out[:, :self.n_out])
+            self.n_done += self.n_out
+            self.capacity = max(self.capacity // 2, 4096)
+            self.out = np.empty((dyn.NOUT, self.capacity))
+        self.n_out = 0
 
     def block(self, start: int, stop: int) -> SampleBlock:
         view = self.out[:, start:stop]
         view.flags.writeable = False
         return SampleBlock(view)
 
-    def trajectory(self, termination: str, solver: SolverStats | None,
-                   info: Mapping[str, Any]) -> Trajectory:
-        """The samples so far as a trajectory whose columns are read-only views of the
-        output array: nothing is copied."""
-        cols = {}
-        for i, name in enumerate(OUTPUT_NAMES):
-            v = self.out[i, :self.n_out]
-            v.flags.writeable = False
-            cols[name] = v
-        case = self.packed.case
-        return Trajectory(OwnedColumns(cols), case, case.equations, termination, solver, info)
+    def columns(self) -> np.ndarray:
+        """Every sample kept, (NOUT, n): the output array itself when it held them all."""
+        if not self.done:
+            return self.out[:, :self.n_out]
+        joined = np.concatenate(self.done + [self.out[:, :self.n_out]], axis=1)
+        self.done, self.n_done = [], 0
+        self.out, self.n_out = joined, joined.shape[1]
+        return joined
 
     def solver_stats(self, wall_s: float, compile_s: float) -> SolverStats:
         s, st = self.packed.case.solver, self.stats
         return SolverStats(int(st[dyn.ST_STEPS]), int(st[dyn.ST_REJECTED]), int(st[dyn.ST_RHS]),
                            wall_s, compile_s, s.rtol, s.atol, s.max_step_s)
+
+
+class _Retained:
+    """Every ``every``-th sample of a streamed run (by its index from release) and the last
+    one, copied out of the reused output array after each segment."""
+
+    def __init__(self, every: int):
+        self.every = every
+        self.parts: list[np.ndarray] = []
+        self.seen = 0          # samples streamed so far
+        self.last_kept = -1    # index of the last sample kept
+
+    def add(self, block: np.ndarray, final: bool) -> None:
+        n = block.shape[1]
+        first = -self.seen % self.every
+        idx = np.arange(first, n, self.every)
+        if final and n and (len(idx) == 0 or idx[-1] != n - 1):
+            idx = np.append(idx, n - 1)
+        if len(idx):
+            self.parts.append(block[:, idx])
+            self.last_kept = self.seen + int(idx[-1])
+        self.seen += n
+
+    def finish(self, last: np.ndarray | None) -> np.ndarray:
+        """All samples kept, with ``last`` (the run's final sample) appended if the last
+        segment had none."""
+        if last is not None and self.last_kept != self.seen - 1:
+            self.parts.append(last[:, None].copy())
+        if not self.parts:
+            return np.empty((dyn.NOUT, 0))
+        return np.concatenate(self.parts, axis=1)
+
+
+def _trajectory(array: np.ndarray, case: Case, termination: str, solver: SolverStats | None,
+                info: Mapping[str, Any], metadata: Mapping[str, Any] | None = None) -> Trajectory:
+    """A trajectory whose columns are read-only views of ``array``: nothing is copied."""
+    cols = {}
+    for i, name in enumerate(OUTPUT_NAMES):
+        v = array[i]
+        v.flags.writeable = False
+        cols[name] = v
+    return Trajectory(OwnedColumns(cols), case, case.equations, termination, solver,
+                      {**info, **(metadata or {})})
 
 
 def _termination(run: _Integration, status: int) -> str | None:
@@ -175,37 +230,54 @@ def _available_memory_bytes() -> float | None:
     return None
 
 
-def expected_descent_s(case: Case) -> float:
+def expected_descent_s(case: Case, packed: PackedCase | None = None) -> float:
     """A quick estimate of the descent time [s]: the integral of dh / V over the release
     altitude, with V the steady-descent speed (seed IV.B eq. 1) at each height; at most
-    ``solver.max_time_s``."""
+    ``solver.max_time_s``. The density comes from the packed atmosphere table (the one the
+    integrator reads), so the estimate costs no atmosphere evaluation."""
+    packed = pack(case) if packed is None else packed
+    kp = packed.params
     h = np.linspace(0.0, case.initial.altitude_m, 200)
-    rho = atmosphere_for(case)(h + case.ground_elevation_m).density_kg_m3
+    grid = kp[dyn.P_ATM_H0] + kp[dyn.P_ATM_DH] * np.arange(len(packed.atm))
+    rho = np.interp(h + case.ground_elevation_m, grid, packed.atm[:, 0])
     v = shedding.steady_descent_velocity(rho, case.system_mass_kg, drag_area_m2(case),
                                          gravity_for(case))
     return float(min(np.trapezoid(1.0 / v, h), case.solver.max_time_s))
 
 
-def check_output_memory(case: Case, available_bytes: float | None = None) -> float:
-    """Refuse, before integrating, a run whose output would not fit in memory: samples
-    (output rate times the expected descent time) x columns x 8 bytes, doubled for the growth
-    of the output buffer, against 80 % of the memory available. Returns the estimate
-    [bytes]."""
-    descent_s = expected_descent_s(case)
-    need = 2.0 * descent_s * case.solver.output_rate_hz * len(OUTPUT_NAMES) * 8.0
+def _retain_every(case: Case, retain_hz: float | None) -> int:
+    """Keep every k-th sample in the returned trajectory: 1 unless ``retain_hz`` is below
+    the output rate, else the largest k whose rate output_rate / k is still >= retain_hz."""
+    rate = case.solver.output_rate_hz
+    if retain_hz is None or retain_hz >= rate:
+        return 1
+    return max(1, int(rate // retain_hz))
+
+
+def check_output_memory(case: Case, available_bytes: float | None = None, *,
+                        retain_hz: float | None = None,
+                        packed: PackedCase | None = None) -> float:
+    """Refuse, before integrating, a run whose output would not fit in memory: the samples
+    kept (output rate, or ``retain_hz`` when a run is streamed, times the expected descent
+    time, times the capacity slack) x columns x 8 bytes, against 80 % of the memory
+    available. Returns the estimate [bytes]."""
+    descent_s = expected_descent_s(case, packed)
+    rate = case.solver.output_rate_hz / _retain_every(case, retain_hz)
+    need = _CAPACITY_SLACK * descent_s * rate * len(OUTPUT_NAMES) * 8.0
     avail = _available_memory_bytes() if available_bytes is None else available_bytes
     if avail is not None and need > 0.8 * avail:
         raise CaseError("solver.output_rate_hz",
                         f"{case.solver.output_rate_hz:g} Hz over a descent of about "
                         f"{descent_s:.0f} s needs about {need / 2**30:.1f} GiB "
                         f"of output, more than the {avail / 2**30:.1f} GiB available; lower "
-                        "the output rate (the integration does not depend on it)")
+                        "the output rate (the integration does not depend on it), or stream "
+                        "it to a file (chuteviz simulate -o), which keeps 20 Hz in memory")
     return need
 
 
 def simulate(case: Case, sinks: Sequence[Sink] = (), *,
              progress: Callable[[float, float], None] | None = None,
-             segment_s: float | None = None) -> Trajectory:
+             segment_s: float | None = None, retain_hz: float | None = None) -> Trajectory:
     """Integrate a case from release to ground impact.
 
     Parameters
@@ -219,12 +291,19 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
     segment_s : float, optional
         Simulated time per segment handed to the sinks [s]; default 1 s with sinks, else the
         whole run. It does not change the result.
+    retain_hz : float, optional
+        Keep only every k-th sample in the returned trajectory (the largest k whose rate is
+        still >= ``retain_hz``), and the last; sinks still receive every sample. The output
+        array is then reused from segment to segment, so memory stays bounded whatever the
+        output rate and the run's length. The samples kept are those a run at that rate
+        would give: the steps do not depend on the output rate. Default: keep all.
 
     Returns
     -------
     Trajectory
         ``termination`` is ``"impact"``, or ``"max_time"`` if ``solver.max_time_s`` came
-        first.
+        first. When ``retain_hz`` dropped samples, ``metadata`` has ``decimated_every`` and
+        ``samples_streamed`` (every sample the sinks received).
 
     Raises
     ------
@@ -232,16 +311,26 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
         Sinks are closed with the samples written so far before the error propagates.
     """
     packed = pack(case)
-    check_output_memory(case)
-    compile_s = ensure_compiled()
     s = case.solver
+    every = _retain_every(case, retain_hz)
+    check_output_memory(case, retain_hz=retain_hz, packed=packed)
+    compile_s = ensure_compiled()
     seg = segment_s if segment_s is not None else (1.0 if sinks else s.max_time_s)
     info = _run_info(case, packed)
+    if every > 1:  # one segment's samples, reused
+        capacity = seg * s.output_rate_hz + s.max_step_s * s.output_rate_hz + 8
+        retained = _Retained(every)
+    else:
+        capacity = (_CAPACITY_SLACK * expected_descent_s(case, packed) * s.output_rate_hz
+                    + s.max_step_s * s.output_rate_hz + 8)
+        retained = None
     for sink in sinks:
         sink.open(case, info)
-    run = _Integration(packed)
+    room = s.max_step_s * s.output_rate_hz + 3 + 64  # what one step may write, and more
+    run = _Integration(packed, max(min(capacity, s.max_time_s * s.output_rate_hz + 8), room))
     termination = None
     wall0 = time.perf_counter()
+    last = None
     try:
         while termination is None:
             n, status = run.advance(min(run.t + seg, s.max_time_s))
@@ -251,20 +340,35 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
                     for sink in sinks:
                         sink.write(block)
                 run.n_out += n
+                last = run.out[:, run.n_out - 1]
                 if progress is not None:
-                    progress(float(run.out[0, run.n_out - 1]),
-                             float(run.out[_ALTITUDE, run.n_out - 1]))
+                    progress(float(last[0]), float(last[_ALTITUDE]))
             termination = _termination(run, status)
-            if status == dyn.S_BUFFER_FULL:
-                run.grow()
+            if retained is not None:
+                retained.add(run.out[:, :run.n_out], final=termination is not None)
+                last = last.copy() if last is not None else None
+                run.continue_in_new_block(keep=False)
+            elif status == dyn.S_BUFFER_FULL:
+                run.continue_in_new_block(keep=True)
     except BaseException as e:
         error = str(e) or type(e).__name__
-        partial = run.trajectory("error", None, info) if run.n_out else None
+        partial = None
+        if retained is not None and run.n_out:  # the samples of the failing segment
+            retained.add(run.out[:, :run.n_out], final=True)
+        if retained is not None and retained.seen:
+            partial = _trajectory(retained.finish(last), case, "error", None, info,
+                                  {"decimated_every": every, "samples_streamed": retained.seen})
+        elif retained is None and run.n_done + run.n_out:
+            partial = _trajectory(run.columns(), case, "error", None, info)
         for sink in sinks:
             sink.close(partial, error)
         raise
-    traj = run.trajectory(termination, run.solver_stats(time.perf_counter() - wall0,
-                                                        compile_s), info)
+    stats = run.solver_stats(time.perf_counter() - wall0, compile_s)
+    if retained is not None:
+        traj = _trajectory(retained.finish(last), case, termination, stats, info,
+                           {"decimated_every": every, "samples_streamed": retained.seen})
+    else:
+        traj = _trajectory(run.columns(), case, termination, stats, info)
     for sink in sinks:
         sink.close(traj, None)
     return traj

@@ -198,6 +198,19 @@ class Trajectory:
         return ((c["canopy_east_m"] - c["payload_east_m"]) / length,
                 (c["canopy_north_m"] - c["payload_north_m"]) / length)
 
+    @property
+    def sample_rate_hz(self) -> float:
+        """The rate of the samples held [Hz]: the case's output rate, divided by
+        ``metadata["decimated_every"]`` when samples were dropped."""
+        return self.case.solver.output_rate_hz / int(self.metadata.get("decimated_every", 1))
+
+    def _samples_text(self) -> str:
+        own = f"{len(self)} samples at {self.sample_rate_hz:g} Hz"
+        if "samples_streamed" not in self.metadata:
+            return own
+        return (f"{self.metadata['samples_streamed']} samples at "
+                f"{self.case.solver.output_rate_hz:g} Hz; summary from {own}")
+
     def decimated(self, every: int) -> "Trajectory":
         """Every ``every``-th sample, always keeping the last (ground contact), as a new
         trajectory with the same case and statistics (for compact sweep logs)."""
@@ -208,7 +221,8 @@ class Trajectory:
         if idx[-1] != n - 1:
             idx = np.append(idx, n - 1)
         cols = OwnedColumns((k, v[idx]) for k, v in self.columns.items())
-        meta = {**self.metadata, "decimated_every": int(every)}
+        meta = {**self.metadata,
+                "decimated_every": int(every) * int(self.metadata.get("decimated_every", 1))}
         return Trajectory(cols, self.case, self.equations, self.termination, self.solver, meta)
 
     def summary(self, settle_threshold_deg_s: float = 0.1) -> RunSummary:
@@ -230,7 +244,7 @@ class Trajectory:
             settle_threshold_deg_s=settle_threshold_deg_s,
             termination=self.termination,
             header=(f"{self.case.name} ({self.equations} equations, {self.case.planet}, "
-                    f"{len(self)} samples at {self.case.solver.output_rate_hz:g} Hz)"),
+                    + self._samples_text() + ")"),
             last_altitude_m=float(h[-1]),
             max_time_s=self.case.solver.max_time_s,
             undefined_fn_fraction=float(np.mean(~np.isfinite(fn))) if len(fn) else 0.0,
