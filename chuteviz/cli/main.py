@@ -42,11 +42,11 @@ def cmd_simulate(args) -> int:
 
     from chuteviz.simulation import simulate
 
+    from chuteviz.cli import args as cli_args
+
     case = load_case(args.case, overrides=args.set, equations=args.equations)
     sinks = []
     if args.connect:
-        from chuteviz.cli import args as cli_args
-
         cli_args.viewer_url(args.connect)
     if args.live or args.connect:
         from chuteviz.viewer import RerunLiveSink, has_display
@@ -66,7 +66,9 @@ def cmd_simulate(args) -> int:
                                 compression=args.compression, attachments=extra))
     compile_kernels()
     # a log holds every sample; memory holds 20 Hz of them, for the summary (docs/telemetry.md)
-    traj = simulate(case, sinks=sinks, retain_hz=SUMMARY_RATE_HZ if args.output else None)
+    cli_args.finite(str(args.chunk_s), "--chunk-s", low=1e-3)
+    traj = simulate(case, sinks=sinks, retain_hz=SUMMARY_RATE_HZ if args.output else None,
+                    segment_s=args.chunk_s if sinks else None)
     print(format_summary(traj))
     if args.output:
         n = traj.metadata.get("samples_streamed", len(traj))
@@ -333,6 +335,10 @@ def _add_simulate(sub) -> None:
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.add_argument("--compression", choices=("lz4", "zstd"), default="lz4",
                    help="MCAP chunk compression (default lz4)")
+    p.add_argument("--chunk-s", type=float, default=1.0, metavar="SECONDS",
+                   help="simulated seconds per MCAP chunk (default 1): what a killed run "
+                        "can lose at most, besides the segment being integrated; longer "
+                        "chunks write a little faster (docs/telemetry.md)")
     p.add_argument("--live", action="store_true",
                    help="stream to a Rerun viewer (spawned) while integrating")
     p.add_argument("--connect", metavar="URL",

@@ -283,24 +283,30 @@ def _skip(buf, p, end, wire):
     return -1
 
 
-@njit(cache=True)
-def _decode_fields(buf, p, end, number_to_slot, row0, out, i):
+@njit(cache=True, _nrt=False)  # no reference counting: it was most of the decoding time
+def _decode_fields(buf, p, end, number_to_slot, row0, out, i, dbl, dbytes):
     """Fill ``out[row0 + number_to_slot[n], i]`` from the double fields of the one message in
-    ``buf[p:end]`` (slot -1: ignored); other fields are skipped. False if malformed."""
-    dbl = np.empty(1, np.float64)
-    dbytes = dbl.view(np.uint8)
+    ``buf[p:end]`` (slot -1: ignored); other fields are skipped. False if malformed.
+    ``dbl`` is a one-double scratch array and ``dbytes`` the same memory as a uint64
+    (allocated once by the caller: one allocation per message was most of the decoding
+    time)."""
     nmax = number_to_slot.shape[0]
     while p < end:
-        tag, p = _get_varint(buf, p, end)
-        if p < 0:
-            return False
-        number = np.int64(tag >> np.uint64(3))
-        wire = np.int64(tag & np.uint64(7))
+        b = np.int64(buf[p])
+        if b < 0x80:  # a one-byte tag (field numbers below 16: every chuteviz field)
+            number = b >> 3
+            wire = b & 7
+            p += 1
+        else:
+            tag, p = _get_varint(buf, p, end)
+            if p < 0:
+                return False
+            number = np.int64(tag >> np.uint64(3))
+            wire = np.int64(tag & np.uint64(7))
         if wire == 1 and number < nmax and number_to_slot[number] >= 0:
             if p + 8 > end:
                 return False
-            for k in range(8):
-                dbytes[k] = buf[p + k]
+            dbytes[0] = _get_u64(buf, p)  # one 8-byte store, read back as a double
             out[row0 + number_to_slot[number], i] = dbl[0]
             p += 8
         else:
@@ -311,14 +317,32 @@ def _decode_fields(buf, p, end, number_to_slot, row0, out, i):
 
 
 @njit(cache=True)
-def decode_doubles(buf, offs, lens, number_to_slot, out):
-    """Decode messages of double fields: ``out[slot, i]`` from field number n, where
-    ``slot = number_to_slot[n]`` (-1: ignored). Missing fields stay as given (0.0 in proto3).
-    Returns the index of the first malformed message, or -1."""
-    for i in range(offs.shape[0]):
-        if not _decode_fields(buf, offs[i], offs[i] + lens[i], number_to_slot, 0, out, i):
-            return i
-    return -1
+def decode_channels(buf, msg_channel, offs, lens, chan_index, number_to_slot, row0, out):
+    """Decode the double-field messages of several channels in one pass, in file order (one
+    channel at a time would walk the whole buffer once per channel: decoding is bound by
+    memory traffic). Message m of channel id c (``k = chan_index[c]``, -1: skip) is the i-th
+    of its channel; its field n goes to ``out[row0[k] + number_to_slot[k, n], i]``.
+
+    Returns
+    -------
+    k, i
+        The channel index and the per-channel index of the first malformed message, or
+        (-1, -1).
+    """
+    dbl = np.empty(1, np.float64)
+    dbytes = dbl.view(np.uint64)
+    count = np.zeros(row0.shape[0], np.int64)
+    for m in range(offs.shape[0]):
+        c = msg_channel[m]
+        if c < 0 or c >= chan_index.shape[0] or chan_index[c] < 0:
+            continue
+        k = chan_index[c]
+        i = count[k]
+        count[k] += 1
+        if not _decode_fields(buf, offs[m], offs[m] + lens[m], number_to_slot[k], row0[k], out,
+                              i, dbl, dbytes):
+            return k, i
+    return -1, -1
 
 
 @njit(cache=True)
@@ -333,6 +357,8 @@ def decode_frame_transforms(buf, offs, lens, names, name_lens, out):  # noqa: C9
     # Vector3 {x=1, y=2, z=3} and Quaternion {x=1, y=2, z=3, w=4}: field n to slot n - 1
     xyz = np.array([-1, 0, 1, 2], dtype=np.int64)
     xyzw = np.array([-1, 0, 1, 2, 3], dtype=np.int64)
+    dbl = np.empty(1, np.float64)
+    dbytes = dbl.view(np.uint64)
     for i in range(offs.shape[0]):
         p = offs[i]
         end = p + lens[i]
@@ -386,10 +412,10 @@ def decode_frame_transforms(buf, offs, lens, names, name_lens, out):  # noqa: C9
                 for k in range(7):
                     out[7 * frame + k, i] = 0.0
                 if t_off >= 0 and not _decode_fields(buf, t_off, t_off + t_len, xyz,
-                                                     7 * frame, out, i):
+                                                     7 * frame, out, i, dbl, dbytes):
                     return i
                 if r_off >= 0 and not _decode_fields(buf, r_off, r_off + r_len, xyzw,
-                                                     7 * frame + 3, out, i):
+                                                     7 * frame + 3, out, i, dbl, dbytes):
                     return i
             p = ft_end
     return -1

@@ -52,5 +52,5 @@ def read_modes_mcap(path: str | Path) -> dict[str, np.ndarray]:
     s = scan(path)
     for chan in s.channels.values():
         if chan.topic == chm.MODES.topic:
-            return _decode_custom(s, chan)
+            return _decode_custom(s, [chan])[chan.topic]
     raise McapError(f"{s.path}: no {chm.MODES.topic} channel in this file")

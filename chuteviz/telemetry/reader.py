@@ -108,9 +108,9 @@ def _string_map(buf, p):
 _COMPRESSIONS = ("", "lz4", "zstd")
 
 
-def _decompress(kind: str, data: bytes, size: int) -> bytes:
+def _decompress(kind: str, data, size: int) -> bytes:
     if kind == "":
-        return data
+        return bytes(data)
     if kind == "zstd":
         import zstandard
 
@@ -154,7 +154,7 @@ def _on_chunk(buf, body, length, at, out, parts):
     start, end, usize, crc = _u("<QQQI", buf, body)
     kind, q = _string(buf, body + 28)
     (clen,) = _u("<Q", buf, q)
-    data = bytes(buf[q + 8:q + 8 + clen])
+    data = buf[q + 8:q + 8 + clen]  # a view: lz4 and zstd read it in place
     if kind not in _COMPRESSIONS:
         out.unknown_compression.add(kind[:20])
     try:
@@ -425,7 +425,7 @@ def _check_data_crc(raw: bytes, out: Scan, data_end: int) -> None:
     (crc,) = struct.unpack_from("<I", raw, data_end + 9)
     if crc == 0:
         return  # not recorded (older chuteviz, other writers)
-    out.data_crc_ok = zlib.crc32(raw[:data_end]) == crc
+    out.data_crc_ok = zlib.crc32(memoryview(raw)[:data_end]) == crc  # no copy
     # a damaged chunk or attachment already found accounts for the mismatch (one fault);
     # otherwise it is in a record that has no CRC of its own, metadata included
     out.data_crc_explained = out.damaged
@@ -578,22 +578,34 @@ def _messages(scan_: Scan, cid: int):
     return scan_.data, scan_.msg_offset[sel], scan_.msg_length[sel], scan_.msg_time[sel]
 
 
-def _decode_custom(scan_: Scan, chan: _Chan) -> dict[str, np.ndarray]:
-    fields = _check_schema(scan_, chan)
-    names = list(fields)  # t_s, then the fields the file's schema version has
-    numbers = np.array([fields[nm][0] for nm in names])
-    number_to_slot = np.full(int(numbers.max()) + 1, -1, dtype=np.int64)
-    number_to_slot[numbers] = np.arange(len(names))
-    buf, offs, lens, _ = _messages(scan_, chan.id)
-    out = np.zeros((len(names), len(offs)))
-    bad = _wire.decode_doubles(buf, offs, lens, number_to_slot, out)
-    if bad >= 0:
-        raise McapError(f"{scan_.path}: message {bad} on {chan.topic} is not valid protobuf")
-    decoded = dict(zip(names, out))
-    for f in chm.channel(chan.topic).fields:  # fields an older schema version lacks
-        if f.name not in decoded:
-            decoded[f.name] = np.full(len(offs), chm.V1_ABSENT_FIELDS[f.name])
-    return decoded
+def _decode_custom(scan_: Scan, chans: list[_Chan]) -> dict[str, dict[str, np.ndarray]]:
+    """Every chuteviz channel of ``chans``, decoded in one pass over the messages."""
+    fields = [_check_schema(scan_, chan) for chan in chans]
+    names = [list(f) for f in fields]  # t_s, then the fields the file's schema version has
+    width = max(max(num for num, _ in f.values()) for f in fields) + 1
+    number_to_slot = np.full((len(chans), width), -1, dtype=np.int64)
+    row0 = np.cumsum([0] + [len(nm) for nm in names])
+    for k, (f, nm) in enumerate(zip(fields, names)):
+        number_to_slot[k, [f[n][0] for n in nm]] = np.arange(len(nm))
+    chan_index = np.full(max(c.id for c in chans) + 1, -1, dtype=np.int64)
+    chan_index[[c.id for c in chans]] = np.arange(len(chans))
+    ids = scan_.msg_channel
+    counts = [int(np.count_nonzero(ids == c.id)) for c in chans]
+    out = np.zeros((int(row0[-1]), max(counts)))
+    bad_k, bad = _wire.decode_channels(scan_.data, ids, scan_.msg_offset, scan_.msg_length,
+                                       chan_index, number_to_slot, row0[:-1].astype(np.int64),
+                                       out)
+    if bad_k >= 0:
+        raise McapError(f"{scan_.path}: message {bad} on {chans[bad_k].topic} is not valid "
+                        "protobuf")
+    topics = {}
+    for k, chan in enumerate(chans):
+        decoded = dict(zip(names[k], out[row0[k]:row0[k + 1], :counts[k]]))
+        for f in chm.channel(chan.topic).fields:  # fields an older schema version lacks
+            if f.name not in decoded:
+                decoded[f.name] = np.full(counts[k], chm.V1_ABSENT_FIELDS[f.name])
+        topics[chan.topic] = decoded
+    return topics
 
 
 def _decode_tf(scan_: Scan, chan: _Chan) -> dict[str, np.ndarray]:
@@ -640,18 +652,27 @@ def read_log(path: str | Path) -> Log:
     s = scan(path)
     topics: dict[str, dict[str, np.ndarray]] = {}
     known = {c.topic for c in chm.CHANNELS} | {chm.TF_TOPIC}
+    custom = []
     for chan in s.channels.values():
         if chan.topic not in known:
             continue
         if chan.encoding != "protobuf":
             raise McapError(f"{s.path}: {chan.topic} is encoded as '{chan.encoding}', "
                             "not protobuf")
+        if chan.topic != chm.TF_TOPIC:
+            custom.append(chan)
+            continue
         try:
-            topics[chan.topic] = (_decode_tf(s, chan) if chan.topic == chm.TF_TOPIC
-                                  else _decode_custom(s, chan))
+            topics[chan.topic] = _decode_tf(s, chan)
         except (struct.error, ValueError, IndexError, KeyError) as e:
             raise McapError(f"{s.path}: {chan.topic} does not decode ({e}); the file is "
                             "damaged") from None
+    if custom:
+        try:
+            topics.update(_decode_custom(s, custom))
+        except (struct.error, ValueError, IndexError, KeyError) as e:
+            raise McapError(f"{s.path}: {', '.join(c.topic for c in custom)} do not decode "
+                            f"({e}); the file is damaged") from None
     if not any(t in topics for t in (c.topic for c in chm.CHANNELS)):
         found = ", ".join(sorted(c.topic for c in s.channels.values())) or "none"
         raise McapError(f"{s.path}: no chuteviz telemetry in this file (topics: {found})")
