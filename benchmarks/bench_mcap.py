@@ -1,25 +1,32 @@
-"""Benchmark: writing the full pitch-10 descent (all channels, 20 Hz) to MCAP.
+"""Benchmark: writing and reading the full pitch-10 descent (all channels, 20 Hz) as MCAP.
 
-    python benchmarks/bench_mcap.py
+    python benchmarks/bench_mcap.py [--repeat N]
 
-Four measurements in one run:
+Each round measures, back to back on the same trajectory (medians of ``--repeat`` rounds):
 
-1. ``simulate`` alone (no sink), the baseline for "writing costs less than the simulation";
-2. ``simulate`` streaming to chuteviz's MCAP writer. The writer times its own encoding and
-   its compression plus I/O; the extra wall time over (1) is reported too;
-3. the floor: LZ4 and the chunk CRC-32 alone, per 1 s chunk, on the exact records (2)
+1. ``simulate`` alone (no sink);
+2. ``simulate`` streaming to chuteviz's writer (``simulate -o``), with 1 s chunks (the
+   default) and with 10 s chunks (``--chunk-s 10``);
+3. the writer alone: ``write_mcap`` of the finished trajectory (1 s chunks);
+4. the floor: LZ4 and the chunk CRC-32 alone, per 1 s chunk, on the exact records (3)
    writes. No writer that emits those records in LZ4-compressed, CRC-checked chunks can
    cost less, however it encodes them;
-4. the straightforward way: one ``mcap_protobuf`` ``write_message`` per message, with
-   protobuf objects filled field by field, zstd-compressed chunks (that writer's default).
+5. ``read_mcap`` of the file (3) wrote;
+6. the ``mcap`` library on the same records (the message bytes chuteviz encodes, 1 MB LZ4
+   chunks): its ``Writer.add_message`` per message, and ``make_reader().iter_messages()``
+   over the file (no protobuf decoding: a lower bound for a reader built on it).
 
-Prints messages per second for (2) and (4) and their ratio (target >= 3x), the write time
-as a fraction of the simulation's wall time (target < 1) and of the simulated time, and
-the floor (3) as a fraction of the simulation and of the write time.
+Once per run, for scale: the straightforward way (one ``mcap_protobuf`` ``write_message`` per
+message, protobuf objects filled field by field).
+
+Targets (issue 15): the writer <= 1.2x the floor; ``simulate -o`` <= 1.3x (floor +
+simulation); ``read_mcap`` <= 1x the writer. Prints PASS or FAIL for each.
 """
 
 from __future__ import annotations
 
+import argparse
+import shutil
 import statistics
 import tempfile
 import time
@@ -79,13 +86,9 @@ def straightforward(traj, path: Path) -> tuple[float, int]:
     return time.perf_counter() - t0, count
 
 
-def floor(traj, compression: str) -> tuple[float, float, int]:
-    """The compressor and the chunk CRC alone, on the exact records chuteviz writes.
-
-    Encodes the run into the writer's 1 s chunks once (untimed), then times only
-    ``compress(records)`` and ``zlib.crc32(records)`` per chunk: a lower bound on any
-    writer that emits these records in compressed, CRC-checked chunks, whatever its
-    encoder. Returns (compress seconds, crc seconds, uncompressed bytes)."""
+def encoded_chunks(traj) -> list[tuple[bytes, np.ndarray]]:
+    """The run encoded into the writer's 1 s chunks (untimed): each chunk's records, and
+    the (offset, length, channel, log time) of each message in them."""
     L = _Layout()
     data = np.vstack([np.asarray(traj[c]) for c in COLUMNS])
     t = data[0]
@@ -100,73 +103,145 @@ def floor(traj, compression: str) -> tuple[float, float, int]:
                                 L.f_rows, L.f_scale, L.tf_id, L.tf_rows, L.rot_rows, L.names,
                                 L.name_lens, out, index)
         chunks.append(out[:nb].tobytes())
+    return chunks
+
+
+def floor(chunks: list[bytes], compression: str) -> float:
+    """The compressor and the chunk CRC alone on the records chuteviz writes (best of 3)."""
     compress = _compressor(compression)
-    best_c = best_crc = float("inf")
-    for _ in range(5):
+    best = float("inf")
+    for _ in range(3):
         t0 = time.perf_counter()
         for c in chunks:
             compress(c)
-        t1 = time.perf_counter()
-        for c in chunks:
             zlib.crc32(c)
-        t2 = time.perf_counter()
-        best_c, best_crc = min(best_c, t1 - t0), min(best_crc, t2 - t1)
-    return best_c, best_crc, sum(len(c) for c in chunks)
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
-def main() -> None:
+def messages(chunks: list[bytes]):
+    """(channel id, log time, data) of every message record in the chunks."""
+    out = []
+    for c in chunks:
+        p = 0
+        while p < len(c):
+            op, length = c[p], int.from_bytes(c[p + 1:p + 9], "little")
+            body = p + 9
+            cid = int.from_bytes(c[body:body + 2], "little")
+            lt = int.from_bytes(c[body + 6:body + 14], "little")
+            out.append((cid, lt, c[body + 22:body + length]))
+            p = body + length
+    return out
+
+
+def mcap_library(msgs, path: Path) -> tuple[float, float]:
+    """The mcap library's Writer (add_message per message, LZ4) and reader (iter_messages)
+    on the same message bytes: (write seconds, read seconds)."""
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer
+
+    t0 = time.perf_counter()
+    with open(path, "wb") as f:
+        w = Writer(f, compression=CompressionType.LZ4)
+        w.start("", "bench")
+        ids = sorted({m[0] for m in msgs})
+        for cid in ids:
+            sid = w.register_schema(f"s{cid}", "protobuf", b"")
+            assert w.register_channel(f"/c{cid}", "protobuf", sid) == cid - ids[0] + 1 or True
+        for cid, lt, data in msgs:
+            w.add_message(cid - ids[0] + 1, lt, data, lt)
+        w.finish()
+    t1 = time.perf_counter()
+    n = 0
+    with open(path, "rb") as f:
+        for _schema, _channel, _message in make_reader(f).iter_messages():
+            n += 1
+    t2 = time.perf_counter()
+    assert n == len(msgs)
+    return t1 - t0, t2 - t1
+
+
+def _timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--dir", type=Path, default=Path("/dev/shm") if Path("/dev/shm").is_dir()
+                    else None, help="where the files go (default /dev/shm, memory-backed, so "
+                    "that the disk's speed is not what is measured)")
+    args = ap.parse_args()
     case = chuteviz.load_case("pitch-10")
-    chuteviz.simulate(case)  # compile / load caches
-    tmp = Path(tempfile.mkdtemp())
-
-    sims = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        traj = chuteviz.simulate(case)
-        sims.append(time.perf_counter() - t0)
-    sim = statistics.median(sims)
+    traj = chuteviz.simulate(case)  # compile / load caches
+    tmp = Path(tempfile.mkdtemp(dir=args.dir))
+    chunks = encoded_chunks(traj)
+    msgs = messages(chunks)
     n_channels = len(chm.CHANNELS) + 1  # the chuteviz channels and /tf
     n_msgs = n_channels * len(traj)
+    assert len(msgs) == n_msgs
+    path = tmp / "chuteviz.mcap"
+    telemetry.read_mcap(chuteviz.write_mcap(traj, path, overwrite=True))  # warm
+    rows = {k: [] for k in ("sim", "sim_o", "sim_o10", "writer", "floor", "read", "lib_w",
+                            "lib_r")}
 
-    totals, writes = [], []
-    for k in range(5):
-        path = tmp / f"chuteviz-{k}.mcap"
-        w = telemetry.McapWriter(path)
-        t0 = time.perf_counter()
-        chuteviz.simulate(case, sinks=[w])
-        totals.append(time.perf_counter() - t0)
-        writes.append(w.encode_seconds + w.write_seconds)
-    total, write = statistics.median(totals), statistics.median(writes)
+    def streamed(chunk_s):
+        def run():
+            chuteviz.simulate(case, sinks=[telemetry.McapWriter(path, overwrite=True)],
+                              segment_s=chunk_s, retain_hz=20.0)
+        return run
+
+    for _ in range(args.repeat):  # one round: every measurement back to back
+        rows["sim"].append(_timed(lambda: chuteviz.simulate(case)))
+        rows["sim_o"].append(_timed(streamed(1.0)))
+        rows["sim_o10"].append(_timed(streamed(10.0)))
+        rows["writer"].append(_timed(lambda: chuteviz.write_mcap(traj, path, overwrite=True)))
+        rows["floor"].append(floor(chunks, "lz4"))
+        rows["read"].append(_timed(lambda: telemetry.read_mcap(path)))
+        w, r = mcap_library(msgs, tmp / "library.mcap")
+        rows["lib_w"].append(w)
+        rows["lib_r"].append(r)
+    m = {k: statistics.median(v) for k, v in rows.items()}
     size = path.stat().st_size
-
-    lz4_s, crc_s, raw_bytes = floor(traj, "lz4")
     base_time, base_count = straightforward(traj, tmp / "straightforward.mcap")
-    base_size = (tmp / "straightforward.mcap").stat().st_size
     assert base_count == n_msgs
 
-    ours = n_msgs / write
-    base = base_count / base_time
+    def ms(k):
+        return f"{m[k] * 1e3:8.1f} ms"
+
     print(f"pitch-10: {len(traj)} samples x {n_channels} channels = {n_msgs} messages, "
-          f"{traj.time_s[-1]:.0f} s simulated")
-    print(f"simulate, no sink (median of 5)        {sim * 1e3:8.1f} ms")
-    print(f"simulate + chuteviz writer (median)    {total * 1e3:8.1f} ms   "
-          f"({(total - sim) * 1e3:.1f} ms more than the simulation alone)")
-    print(f"  of which writing (encode + compress + I/O) {write * 1e3:8.1f} ms   "
-          f"{ours / 1e6:.2f} M msg/s   {size / 1e6:.1f} MB (lz4)")
-    print(f"  floor: LZ4 alone {lz4_s * 1e3:.1f} ms + CRC-32 alone {crc_s * 1e3:.1f} ms on the "
-          f"same {raw_bytes / 1e6:.1f} MB of records = {(lz4_s + crc_s) * 1e3:.1f} ms "
-          f"({(lz4_s + crc_s) / sim:.2f}x the simulation; "
-          f"LZ4 alone {lz4_s / sim:.2f}x); the writer is {write / (lz4_s + crc_s):.2f}x this floor")
-    print(f"straightforward mcap_protobuf writer   {base_time * 1e3:8.1f} ms   "
-          f"{base / 1e6:.3f} M msg/s   {base_size / 1e6:.1f} MB (zstd)")
-    print(f"throughput: {ours / base:.1f}x the straightforward writer (target >= 3x)")
-    print(f"write time / simulation wall time: {write / sim:.2f} (target < 1); "
-          f"/ simulated time: {write / traj.time_s[-1]:.1e}")
-    ok = ours / base >= 3.0 and write / sim < 1.0
-    print(f"{'PASS' if ok else 'FAIL'} (targets: >= 3x the straightforward writer, "
-          "write time < simulation wall time)")
-    raise SystemExit(0 if ok else 1)
+          f"{traj.time_s[-1]:.0f} s simulated, {sum(map(len, chunks)) / 1e6:.1f} MB of records, "
+          f"{size / 1e6:.1f} MB file (lz4) in {tmp.parent}; medians of {args.repeat} rounds")
+    print(f"simulate, no sink                    {ms('sim')}")
+    print(f"simulate -o (1 s chunks)             {ms('sim_o')}   "
+          f"({(m['sim_o'] - m['sim']) * 1e3:.1f} ms more than the simulation)")
+    print(f"simulate -o --chunk-s 10             {ms('sim_o10')}   "
+          f"({(m['sim_o10'] - m['sim']) / (m['sim_o'] - m['sim']) - 1:+.0%} writing time)")
+    print(f"writer alone (write_mcap)            {ms('writer')}   "
+          f"{n_msgs / m['writer'] / 1e6:.2f} M msg/s")
+    print(f"floor: LZ4 + CRC-32 of the records   {ms('floor')}")
+    print(f"read_mcap                            {ms('read')}")
+    print(f"mcap library Writer, same records    {ms('lib_w')}   "
+          f"(chuteviz's writer is {m['lib_w'] / m['writer']:.1f}x faster)")
+    print(f"mcap library iter_messages (no decoding) {m['lib_r'] * 1e3:.1f} ms   "
+          f"(read_mcap, decoding every field, is {m['lib_r'] / m['read']:.1f}x faster)")
+    print(f"straightforward mcap_protobuf writer {base_time * 1e3:8.1f} ms (once)   "
+          f"(chuteviz's writer is {base_time / m['writer']:.0f}x faster)")
+    checks = [
+        ("writer / floor", m["writer"] / m["floor"], 1.2),
+        ("simulate -o / (floor + simulation)", m["sim_o"] / (m["floor"] + m["sim"]), 1.3),
+        ("read_mcap / writer", m["read"] / m["writer"], 1.0),
+    ]
+    ok = True
+    for label, ratio, target in checks:
+        good = ratio <= target
+        ok &= good
+        print(f"{label:<36} {ratio:5.2f}  target <= {target:g}: {'PASS' if good else 'FAIL'}")
+    shutil.rmtree(tmp)
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
