@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as dt
+import functools
 import math
 import re
 import tomllib
@@ -363,9 +364,15 @@ def _coerce(value, tp, key):
     raise TypeError(f"unsupported field type {tp}")  # pragma: no cover - programming error
 
 
+@functools.lru_cache(maxsize=None)
+def _fields_of(cls) -> tuple[dict, dict]:
+    """A case dataclass's resolved type hints and fields, once per class (resolving the
+    hints compiles every annotation string: it was most of the cost of building a case)."""
+    return typing.get_type_hints(cls), {f.name: f for f in dataclasses.fields(cls)}
+
+
 def _build(cls, data: dict, prefix: str):
-    hints = typing.get_type_hints(cls)
-    names = {f.name: f for f in dataclasses.fields(cls)}
+    hints, names = _fields_of(cls)
     for k in data:
         if k not in names:
             valid = ", ".join(names)

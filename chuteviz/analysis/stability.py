@@ -105,12 +105,18 @@ def _frozen(h, p, atm):
     return q, table, rho
 
 
-@njit(cache=True, error_model="numpy")
+_NO_WIND = np.zeros((0, dyn.WIND_COLUMNS))
+_NO_GUSTS = np.zeros((0, 6))
+_NO_ONSETS = np.zeros(0)
+#: Reduced state and equation indexes of the trim's Newton iteration: (u, w, r_y) against
+#: the u', w' and Q' equations (v = P = Q = r_x = 0 by symmetry).
+_TRIM_X = np.array([0, 2, 6])
+_TRIM_F = np.array([0, 2, 4])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _f(x, h, q, table, aero, y, dy, aux, out):
     """Reduced right-hand side at reduced state x (trim attitude: the identity)."""
-    wind = np.zeros((0, dyn.WIND_COLUMNS))
-    gusts = np.zeros((0, 6))
-    g0 = np.zeros(0)
     y[:] = 0.0
     y[2] = -h
     y[3] = x[0]
@@ -125,7 +131,7 @@ def _f(x, h, q, table, aero, y, dy, aux, out):
     y[9] = s * rx
     y[10] = s * ry
     y[11] = 0.0
-    dyn.rhs(0.0, y, q, table, aero, wind, gusts, g0, dy, aux)
+    dyn.rhs(0.0, y, q, table, aero, _NO_WIND, _NO_GUSTS, _NO_ONSETS, dy, aux)
     out[0] = dy[3]
     out[1] = dy[4]
     out[2] = dy[5]
@@ -138,14 +144,48 @@ def _f(x, h, q, table, aero, y, dy, aux, out):
     out[6] = x[4]
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _jacobian_columns(x, cols, h, q, table, aero, rel, y, dy, aux, xp, f1, f2, jac):
+    """Central-difference columns ``cols`` of the reduced RHS's Jacobian into ``jac``, with
+    steps rel * scale (speeds by the airspeed, rates by airspeed / L, angles by 1)."""
+    v = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+    rate = v / q[dyn.P_L]
+    for c in range(cols.shape[0]):
+        j = cols[c]
+        scale = v if j < 3 else (rate if j < 5 else 1.0)
+        step = rel * scale
+        for k in range(7):
+            xp[k] = x[k]
+        xp[j] = x[j] + step
+        _f(xp, h, q, table, aero, y, dy, aux, f1)
+        xp[j] = x[j] - step
+        _f(xp, h, q, table, aero, y, dy, aux, f2)
+        for i in range(7):
+            jac[i, j] = (f1[i] - f2[i]) / (2.0 * step)
+
+
+_ALL_COLUMNS = np.arange(7)
+
+
+@njit(cache=True, error_model="numpy")
+def _jacobian(x, h, q, table, aero, rel, y, dy, aux):
+    """Central-difference Jacobian of the reduced RHS (7 x 7)."""
+    jac = np.zeros((7, 7))
+    _jacobian_columns(x, _ALL_COLUMNS, h, q, table, aero, rel, y, dy, aux, np.empty(7),
+                      np.empty(7), np.empty(7), jac)
+    return jac
+
+
 @njit(cache=True, error_model="numpy")
 def _trim(h, q, table, aero, guess, y, dy, aux):
     """Newton on (u, w, r_y) with v = P = Q = r_x = 0: (x, converged, residual)."""
     x = np.zeros(7)
     x[0], x[2], x[6] = guess[0], guess[1], guess[2]
     f0 = np.zeros(7)
-    idx_x = np.array([0, 2, 6])
-    idx_f = np.array([0, 2, 4])
+    full = np.zeros((7, 7))
+    xp, f1, f2 = np.empty(7), np.empty(7), np.empty(7)
+    jac = np.zeros((3, 3))
+    rhs_v = np.zeros(3)
     res = 1e300
     for _ in range(40):
         _f(x, h, q, table, aero, y, dy, aux, f0)
@@ -153,12 +193,12 @@ def _trim(h, q, table, aero, guess, y, dy, aux):
         res = max(abs(f0[0]), abs(f0[2])) / scale_a + abs(f0[4]) / (scale_a / q[dyn.P_L])
         if res < 1e-12:
             return x, True, res
-        full = _jacobian(x, h, q, table, aero, 1e-6, y, dy, aux)
-        jac = np.zeros((3, 3))
+        # only the three columns Newton uses (the same numbers as the full Jacobian's)
+        _jacobian_columns(x, _TRIM_X, h, q, table, aero, 1e-6, y, dy, aux, xp, f1, f2, full)
         for i in range(3):
+            rhs_v[i] = f0[_TRIM_F[i]]
             for j in range(3):
-                jac[i, j] = full[idx_f[i], idx_x[j]]
-        rhs_v = np.array([f0[0], f0[2], f0[4]])
+                jac[i, j] = full[_TRIM_F[i], _TRIM_X[j]]
         if not np.all(np.isfinite(jac)) or abs(np.linalg.det(jac)) < 1e-300:
             return x, False, res
         dx = np.linalg.solve(jac, -rhs_v)
@@ -169,38 +209,18 @@ def _trim(h, q, table, aero, guess, y, dy, aux):
         if abs(dx[2]) > 0.2:
             lim = min(lim, 0.2 / abs(dx[2]))
         for j in range(3):
-            x[idx_x[j]] += lim * dx[j]
+            x[_TRIM_X[j]] += lim * dx[j]
     return x, False, res
 
 
 @njit(cache=True, error_model="numpy")
-def _jacobian(x, h, q, table, aero, rel, y, dy, aux):
-    """Central-difference Jacobian of the reduced RHS with steps rel * scale."""
-    v = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
-    rate = v / q[dyn.P_L]
-    scale = np.array([v, v, v, rate, rate, 1.0, 1.0])
-    jac = np.zeros((7, 7))
-    f1 = np.zeros(7)
-    f2 = np.zeros(7)
-    for j in range(7):
-        step = rel * scale[j]
-        xp = x.copy()
-        xm = x.copy()
-        xp[j] += step
-        xm[j] -= step
-        _f(xp, h, q, table, aero, y, dy, aux, f1)
-        _f(xm, h, q, table, aero, y, dy, aux, f2)
-        for i in range(7):
-            jac[i, j] = (f1[i] - f2[i]) / (2.0 * step)
-    return jac
-
-
-@njit(cache=True, error_model="numpy")
-def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess):
+def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess, with_error=True):
     """Trim and Jacobian at each altitude (top to bottom, each trim warm-starting the next).
 
     Returns (trims (n, 7), jacobians (n, 7, 7), jacobian errors (n,), density (n,), aux (n,
     NAUX), converged (n,)). ``v_guess[i]`` is the analytic steady-descent speed at altitude i.
+    ``with_error=False`` skips the error estimate (a second Jacobian at twice the step; the
+    errors are then NaN): the stability map does not use it.
     """
     n = altitudes.shape[0]
     trims = np.full((n, 7), np.nan)
@@ -212,6 +232,9 @@ def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess):
     y = np.zeros(dyn.NY)
     dy = np.zeros(dyn.NY)
     aux = np.zeros(dyn.NAUX)
+    xp, f1, f2 = np.empty(7), np.empty(7), np.empty(7)
+    j2 = np.zeros((7, 7))
+    f = np.zeros(7)
     order = np.argsort(-altitudes)
     prev = np.zeros(3)
     have_prev = False
@@ -237,13 +260,15 @@ def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess):
         prev[0], prev[1], prev[2] = x[0], x[2], x[6]
         have_prev = True
         trims[i] = x
-        j1 = _jacobian(x, h, q, table, aero, 1e-6, y, dy, aux)
-        j2 = _jacobian(x, h, q, table, aero, 2e-6, y, dy, aux)
-        jacs[i] = j1
-        big = np.max(np.abs(j1))
-        errs[i] = np.max(np.abs(j1 - j2)) / big if big > 0 else 0.0
-        f = np.zeros(7)  # re-evaluate at the trim so aux holds its flight condition
-        _f(x, h, q, table, aero, y, dy, aux, f)
+        j1 = jacs[i]
+        j1[:, :] = 0.0
+        _jacobian_columns(x, _ALL_COLUMNS, h, q, table, aero, 1e-6, y, dy, aux, xp, f1, f2, j1)
+        if with_error:
+            _jacobian_columns(x, _ALL_COLUMNS, h, q, table, aero, 2e-6, y, dy, aux, xp, f1,
+                              f2, j2)
+            big = np.max(np.abs(j1))
+            errs[i] = np.max(np.abs(j1 - j2)) / big if big > 0 else 0.0
+        _f(x, h, q, table, aero, y, dy, aux, f)  # at the trim, so aux holds its condition
         auxs[i] = aux
     return trims, jacs, errs, rhos, auxs, ok
 
@@ -594,7 +619,7 @@ def _map_cell(args):
     alpha_t = cands[0][0]
     v0 = _speed_guess(c, packed, h, alpha_t)
     trims, jacs, errs, rho, aux, ok = linearise_profile(packed.params, packed.atm, packed.aero,
-                                                        h, alpha_t, v0)
+                                                        h, alpha_t, v0, False)
     zeta, sigma = damping_profile(jacs, ok, tol)
     cross = refine_crossing(packed, alpha_t, lambda hh: _speed_guess(c, packed, hh, alpha_t),
                             h, sigma, tol, resolution_m=10.0)

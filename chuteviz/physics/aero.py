@@ -95,13 +95,17 @@ class CanopyAero:
         is always an equilibrium; it is stable when C_N rises from zero.
         """
         cn = self.grid_c_n
+        i = np.arange(1, len(cn) - 2)
+        at_zero = (cn[i] == 0.0) & (cn[i - 1] * cn[i + 1] < 0)  # a grid point on the crossing
+        between = cn[i] * cn[i + 1] < 0                          # a crossing between two
         out = []
-        for i in range(1, len(cn) - 2):
-            if cn[i] == 0.0 and cn[i - 1] * cn[i + 1] < 0:
-                out.append((i * GRID_STEP_DEG, bool(cn[i + 1] > cn[i - 1])))
-            elif cn[i] * cn[i + 1] < 0:
-                frac = cn[i] / (cn[i] - cn[i + 1])
-                out.append(((i + frac) * GRID_STEP_DEG, bool(cn[i + 1] > cn[i])))
+        for k in np.flatnonzero(at_zero | between):  # a handful: the loop is over crossings
+            j = int(i[k])
+            if at_zero[k]:
+                out.append((j * GRID_STEP_DEG, bool(cn[j + 1] > cn[j - 1])))
+            else:
+                frac = cn[j] / (cn[j] - cn[j + 1])
+                out.append(((j + frac) * GRID_STEP_DEG, bool(cn[j + 1] > cn[j])))
         return out
 
 
