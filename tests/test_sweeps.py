@@ -463,7 +463,8 @@ def test_payload_mass_example_through_the_cli(reader):
 def test_each_case_meets_its_own_turbulence(tmp_path):
     """With turbulence on, case i's field comes from its own SeedSequence seed (docs/
     sweeps.md), so two cases at the same grid point differ, and rerunning a case with the
-    seed the results table gives reproduces its metrics exactly."""
+    seed the results table gives (at the sweep's output.metrics_rate_hz) reproduces its
+    metrics exactly."""
     text = ('name = "turb"\nbase = "baseline"\n[set]\n"initial.altitude_m" = 2000.0\n'
             '"wind.turbulence.intensity" = "light"\n[monte_carlo]\nn = 2\n'
             '[monte_carlo.dispersions]\n"payload.mass_kg" = { distribution = "uniform", '
@@ -474,7 +475,8 @@ def test_each_case_meets_its_own_turbulence(tmp_path):
     assert a["seed"] != b["seed"]
     assert a["metrics"]["max_alpha_10_0km_deg"] != b["metrics"]["max_alpha_10_0km_deg"]
     again = chuteviz.simulate(load_case("baseline", {
-        **a["params"], "resonance.seed": a["seed"], "wind.turbulence.seed": a["seed"]}))
+        **a["params"], "resonance.seed": a["seed"], "wind.turbulence.seed": a["seed"],
+        "solver.output_rate_hz": spec.metrics_rate_hz}))
     assert case_metrics(again)["max_alpha_10_0km_deg"] == a["metrics"]["max_alpha_10_0km_deg"]
 
 
@@ -604,3 +606,43 @@ def test_parquet_outputs_carry_units_case_version_and_seed(tmp_path):
     assert e.schema.metadata[b"equations"] == b"consistent"
     assert e.schema.field("pitch_deg").metadata[b"unit"] == b"deg"
     assert e.schema.field("t_s").metadata[b"unit"] == b"s"
+
+
+#: How far a metric of a sweep case, simulated at the sweep's metrics rate (5 Hz,
+#: output.metrics_rate_hz), may be from the same case's metric at the presets' 20 Hz; the
+#: integration is the same, only the samples differ (docs/sweeps.md gives the measured table).
+RATE_TOLERANCE = {
+    "descent_time_s": 0.0, "impact_speed_m_s": 0.0, "linear_crossing_m": 0.0,  # exact
+    "settle_altitude_m": 100.0, "steady_q_altitude_m": 25.0, "onset_altitude_m": 100.0,
+    "resonance_top_m": 5.0, "resonance_bottom_m": 5.0,                          # [m]
+    "coning_index_80_40km": 0.02, "coning_index_40_10km": 0.02, "coning_index_10_0km": 0.02,
+    "onset_floor_deg": 0.01, "cg_fraction_at_onset": 0.01,
+}
+RATE_RELATIVE = 0.01  # max_alpha_*, max_tilt_*: 1 % of the 20 Hz value, plus 1e-6 deg
+
+
+@pytest.mark.parametrize("equations", ["consistent", "as-published"])
+def test_sweep_metrics_at_the_metrics_rate_match_the_full_rate_within_tolerance(equations):
+    """The first 12 Monte Carlo cases (examples/sweeps/monte-carlo.toml) run as a sweep runs
+    them (5 Hz) and at 20 Hz: every metric within RATE_TOLERANCE, the words identical."""
+    from chuteviz.studies.run import Job, run_case
+
+    spec = load_sweep(REPO / "examples" / "sweeps" / "monte-carlo.toml",
+                      [f"equations={equations}"])
+    assert spec.metrics_rate_hz == 5.0
+    base = spec.base_case()
+    assert base.solver.output_rate_hz == 20.0
+    for task in list(spec.tasks())[:12]:
+        fast = run_case(Job(task, base, spec.metrics, None, spec.mcap_rate_hz, spec.name,
+                            spec.metrics_rate_hz))
+        full = run_case(Job(task, base, spec.metrics, None, spec.mcap_rate_hz, spec.name, 20.0))
+        assert fast["status"] == full["status"] == "ok"
+        for name, want in full["metrics"].items():
+            got = fast["metrics"][name]
+            if isinstance(want, str):
+                assert got == want, (task.index, name)
+            elif math.isnan(want):
+                assert math.isnan(got), (task.index, name, got)
+            else:
+                tol = RATE_TOLERANCE.get(name, RATE_RELATIVE * abs(want) + 1e-6)
+                assert abs(got - want) <= tol, (task.index, name, got, want)

@@ -522,6 +522,53 @@ def altitude_grid(case: Case, altitudes_m: Altitudes = None) -> np.ndarray:
     return h
 
 
+def _linearised(case: Case, altitudes_m: Altitudes, trim: int, with_error: bool):
+    """Trim and linearise at each altitude; raises if a trim fails anywhere."""
+    h = altitude_grid(case, altitudes_m)
+    packed = pack(case)  # the compiled core passes no wind and zeroes the shedding force
+    cands = _trim_candidates(case)
+    alpha_t, stable = cands[min(trim, len(cands) - 1)]
+    v0 = _speed_guess(case, packed, h, alpha_t)
+    trims, jacs, errs, rho, aux, ok = linearise_profile(packed.params, packed.atm, packed.aero,
+                                                        h, alpha_t, v0, with_error)
+    if not ok.any():
+        raise StabilityError(f"{case.name}: no steady-descent trim found at alpha_t = "
+                             f"{math.degrees(alpha_t):.1f} deg at any altitude (Newton did not "
+                             "converge); check the canopy table and the mass properties")
+    if not ok.all():
+        bad = h[~ok]
+        raise StabilityError(f"{case.name}: no steady-descent trim at {bad.size} altitudes "
+                             f"({bad.min():g} to {bad.max():g} m)")
+    return h, packed, cands, alpha_t, stable, trims, jacs, errs, rho, aux, ok
+
+
+@dataclass(frozen=True)
+class DampingProfile:
+    """What :func:`modes` finds without naming the modes: enough for a sweep's metrics."""
+
+    altitude_m: np.ndarray
+    min_damping_ratio: np.ndarray
+    max_growth_rate_1_s: np.ndarray
+    crossing_m: float
+
+
+def least_damping(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -> DampingProfile:
+    """The least damping ratio, the largest growth rate and the crossing altitude of
+    :func:`modes`, the same numbers, without naming the modes (which is most of its cost).
+
+    Raises
+    ------
+    StabilityError
+        As :func:`modes`.
+    """
+    h, packed, _, alpha_t, _, _, jacs, _, _, _, ok = _linearised(case, altitudes_m, trim, False)
+    tol = _neutral_tol(case)
+    zeta, sigma = damping_profile(jacs, ok, tol)
+    cross = refine_crossing(packed, alpha_t, lambda hh: _speed_guess(case, packed, hh, alpha_t),
+                            h, sigma, tol)
+    return DampingProfile(h, zeta, sigma, cross)
+
+
 def modes(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -> ModeProfile:
     """Trim, linearise and name the modes at each altitude (frozen density).
 
@@ -537,21 +584,8 @@ def modes(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -> ModePr
     StabilityError
         If no trim converges at any altitude (one line, naming the case and the trim).
     """
-    h = altitude_grid(case, altitudes_m)
-    packed = pack(case)  # the compiled core passes no wind and zeroes the shedding force
-    cands = _trim_candidates(case)
-    alpha_t, stable = cands[min(trim, len(cands) - 1)]
-    v0 = _speed_guess(case, packed, h, alpha_t)
-    trims, jacs, errs, rho, aux, ok = linearise_profile(packed.params, packed.atm, packed.aero,
-                                                        h, alpha_t, v0)
-    if not ok.any():
-        raise StabilityError(f"{case.name}: no steady-descent trim found at alpha_t = "
-                             f"{math.degrees(alpha_t):.1f} deg at any altitude (Newton did not "
-                             "converge); check the canopy table and the mass properties")
-    if not ok.all():
-        bad = h[~ok]
-        raise StabilityError(f"{case.name}: no steady-descent trim at {bad.size} altitudes "
-                             f"({bad.min():g} to {bad.max():g} m)")
+    h, packed, cands, alpha_t, stable, trims, jacs, errs, rho, aux, ok = _linearised(
+        case, altitudes_m, trim, True)
     tol = _neutral_tol(case)
     zeta, sigma = damping_profile(jacs, ok, tol)
     per = {k: np.full((len(h), 2), np.nan + 0j) for k in MODE_KEYS}

@@ -256,12 +256,13 @@ def _retain_every(case: Case, retain_hz: float | None) -> int:
 
 def check_output_memory(case: Case, available_bytes: float | None = None, *,
                         retain_hz: float | None = None,
-                        packed: PackedCase | None = None) -> float:
+                        packed: PackedCase | None = None,
+                        descent_s: float | None = None) -> float:
     """Refuse, before integrating, a run whose output would not fit in memory: the samples
     kept (output rate, or ``retain_hz`` when a run is streamed, times the expected descent
     time, times the capacity slack) x columns x 8 bytes, against 80 % of the memory
     available. Returns the estimate [bytes]."""
-    descent_s = expected_descent_s(case, packed)
+    descent_s = expected_descent_s(case, packed) if descent_s is None else descent_s
     rate = case.solver.output_rate_hz / _retain_every(case, retain_hz)
     need = _CAPACITY_SLACK * descent_s * rate * len(OUTPUT_NAMES) * 8.0
     avail = _available_memory_bytes() if available_bytes is None else available_bytes
@@ -313,7 +314,8 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
     packed = pack(case)
     s = case.solver
     every = _retain_every(case, retain_hz)
-    check_output_memory(case, retain_hz=retain_hz, packed=packed)
+    descent_s = expected_descent_s(case, packed)
+    check_output_memory(case, retain_hz=retain_hz, packed=packed, descent_s=descent_s)
     compile_s = ensure_compiled()
     seg = segment_s if segment_s is not None else (1.0 if sinks else s.max_time_s)
     info = _run_info(case, packed)
@@ -321,7 +323,7 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
         capacity = seg * s.output_rate_hz + s.max_step_s * s.output_rate_hz + 8
         retained = _Retained(every)
     else:
-        capacity = (_CAPACITY_SLACK * expected_descent_s(case, packed) * s.output_rate_hz
+        capacity = (_CAPACITY_SLACK * descent_s * s.output_rate_hz
                     + s.max_step_s * s.output_rate_hz + 8)
         retained = None
     for sink in sinks:

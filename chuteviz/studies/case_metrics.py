@@ -91,14 +91,14 @@ NEUTRAL_ZETA = 1e-3
 def linear_crossing_m(case: Case) -> tuple[float, str]:
     """(altitude where the linearised descent turns unstable, and "" or the status that
     replaces "stable" when it never does: "neutral" or "no-trim")."""
-    from chuteviz.analysis.stability import StabilityError, modes
+    from chuteviz.analysis.stability import StabilityError, least_damping
 
     try:
-        prof = modes(case, np.linspace(0.0, max(case.initial.altitude_m, 1.0), 41))
+        prof = least_damping(case, np.linspace(0.0, max(case.initial.altitude_m, 1.0), 41))
     except StabilityError:
         return math.nan, "no-trim"
     neutral = float(np.nanmin(prof.min_damping_ratio)) < NEUTRAL_ZETA
-    return prof.crossing_altitude_m(), "neutral" if neutral else ""
+    return prof.crossing_m, "neutral" if neutral else ""
 
 
 def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) -> dict:

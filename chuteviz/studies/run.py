@@ -9,6 +9,7 @@ skips every case already in the journal. When the sweep completes, the journal b
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
@@ -32,6 +33,17 @@ class Job:
     mcap_path: str | None
     mcap_rate_hz: float
     sweep_name: str = "sweep"
+    metrics_rate_hz: float = 5.0
+
+
+def case_output_rate_hz(case_rate_hz: float, job: Job) -> float:
+    """The output rate a sweep runs a case at: the sweep's metrics rate, never above the
+    case's own. With saved logs, the smallest multiple of their rate at least the metrics
+    rate, so that the logs are every k-th sample at exactly their rate."""
+    want = job.metrics_rate_hz
+    if job.mcap_path:
+        want = job.mcap_rate_hz * max(1, math.ceil(want / job.mcap_rate_hz - 1e-9))
+    return min(case_rate_hz, want)
 
 
 def run_case(job: Job) -> dict:
@@ -42,8 +54,12 @@ def run_case(job: Job) -> dict:
     row = {"case": job.task.index, "seed": job.task.seed, "params": job.task.overrides,
            "status": "ok", "error": "", "metrics": {}}
     try:
+        own_rate = float(job.task.overrides.get("solver.output_rate_hz",
+                                                job.base.solver.output_rate_hz))
         case = job.base.with_overrides({**job.task.overrides, "resonance.seed": job.task.seed,
-                                        "name": f"{job.sweep_name}-{job.task.index:05d}"})
+                                        "name": f"{job.sweep_name}-{job.task.index:05d}",
+                                        "solver.output_rate_hz": case_output_rate_hz(own_rate,
+                                                                                     job)})
         if case.wind.turbulence.enabled and "wind.turbulence.seed" not in job.task.overrides:
             case = case.with_overrides({"wind.turbulence.seed": job.task.seed})
         traj = simulate(case)
@@ -333,7 +349,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, dask: s
     if keep:
         (out / "runs").mkdir(exist_ok=True)
     jobs = [Job(t, base, spec.metrics, str(out / "runs" / f"case-{t.index:05d}.mcap") if keep
-                else None, spec.mcap_rate_hz, spec.name) for t in todo]
+                else None, spec.mcap_rate_hz, spec.name, spec.metrics_rate_hz) for t in todo]
     t0 = time.perf_counter()
     resumed, ran, failed = len(done), 0, 0
 

@@ -75,6 +75,7 @@ class SweepSpec:
     save_mcap: bool
     mcap_rate_hz: float
     source_text: str = field(repr=False, default="")
+    metrics_rate_hz: float = 5.0  # the cases' output rate (METRICS_RATE_HZ)
 
     @property
     def swept(self) -> dict[str, list]:
@@ -217,15 +218,25 @@ def _monte_carlo(r: _Reader, data: dict) -> tuple[int, tuple[Dispersion, ...]]:
     return n, tuple(_dispersion(r, k, d) for k, d in disp_data.items())
 
 
-def _output(r: _Reader, data: dict) -> tuple[bool, float]:
+#: Default output rate of a sweep's cases [Hz]: their metrics come from these samples. The
+#: integration does not depend on it; docs/sweeps.md gives the metrics' measured differences
+#: from 20 Hz (tests/test_sweeps.py checks them).
+METRICS_RATE_HZ = 5.0
+
+
+def _output(r: _Reader, data: dict) -> tuple[bool, float, float]:
     out = _table(r, data, "output")
+    keys = ("save_mcap", "mcap_rate_hz", "metrics_rate_hz")
     for k in out:
-        if k not in ("save_mcap", "mcap_rate_hz"):
-            r.fail(f"output.{k}", "unknown key; valid keys: save_mcap, mcap_rate_hz")
-    rate = _number(out.get("mcap_rate_hz", 2.0), f"{r.label}: output.mcap_rate_hz")
-    if not rate > 0:
-        r.fail("output.mcap_rate_hz", "must be > 0")
-    return bool(out.get("save_mcap", False)), rate
+        if k not in keys:
+            r.fail(f"output.{k}", f"unknown key; valid keys: {', '.join(keys)}")
+    rates = []
+    for k, default in (("mcap_rate_hz", 2.0), ("metrics_rate_hz", METRICS_RATE_HZ)):
+        rate = _number(out.get(k, default), f"{r.label}: output.{k}")
+        if not 0 < rate <= 1000:
+            r.fail(f"output.{k}", "must be in (0, 1000] Hz")
+        rates.append(rate)
+    return bool(out.get("save_mcap", False)), rates[0], rates[1]
 
 
 def _check_case_keys(r: _Reader, spec: SweepSpec) -> None:
@@ -299,11 +310,12 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpe
     if values.get("onset_growth_factor", 2.0) < 1.0:
         r.fail("metrics.onset_growth_factor", "must be at least 1 (a growth)")
     settings = MetricSettings(**values)
-    save_mcap, rate = _output(r, data)
+    save_mcap, rate, metrics_rate = _output(r, data)
     if overrides:  # part of the sweep's identity: a resumed sweep must use the same ones
         text += "\n# chuteviz sweep --set overrides:\n" + "".join(f"# {s}\n" for s in overrides)
     spec = SweepSpec(str(data.get("name", p.stem)), str(data.get("description", "")), base, seed,
-                     fixed, grid, zipped, n, disps, settings, save_mcap, rate, text)
+                     fixed, grid, zipped, n, disps, settings, save_mcap, rate, text,
+                     metrics_rate)
     if spec.n_cases > MAX_CASES:
         r.fail("grid", f"{spec.n_cases:,} cases is more than {MAX_CASES:,}")
     _check_case_keys(r, spec)
