@@ -10,6 +10,17 @@ chuteviz's kernel; it uses only chuteviz's atmosphere and canopy tables as data.
 
 Prints both times, checks that the impact times agree to 0.1%, and reports the speed-up
 (target: at least 30x). The one-off numba compilation (or cache load) is reported separately.
+
+Then a scaling table (``--no-scaling`` skips it): the cost per simulated second and per
+output sample of pitch-10 against the output rate (1, 20, 100, 1000 Hz; every sample kept
+in memory, and at 1000 Hz also streamed with 20 Hz kept, as ``simulate -o`` runs), and
+against the release altitude (10, 20, 40, 80 km at 20 Hz). The cost is linear in the samples
+when the cost per sample stops falling as the rate rises (the fixed part, the integration
+itself, is spread over more samples); the cost per sample of the streamed 1000 Hz run is
+checked against the 20 Hz run's, both less the first touch of their output memory (measured
+in the same run: filling a fresh array of that size; on this VM it costs tens of
+microseconds per 4 KB page and dominates a 1000 Hz run kept in memory). PASS if within
+1.25x.
 """
 
 from __future__ import annotations
@@ -111,11 +122,66 @@ def run_reference(case):
     return sol
 
 
+def _median_run(case, repeat: int, **kw):
+    times, traj = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        traj = chuteviz.simulate(case, **kw)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), traj
+
+
+def first_touch_s(nbytes: int) -> float:
+    """Time to fill freshly allocated memory of ``nbytes``: the page-fault cost any run pays
+    for an output array of that size (on some virtual machines far more than the writes)."""
+    t0 = time.perf_counter()
+    a = np.empty(max(1, nbytes // 8))
+    a.fill(0.0)
+    return time.perf_counter() - t0
+
+
+def scaling_table(repeat: int) -> bool:
+    """Cost per simulated second against output rate and release altitude; True if the cost
+    per sample, less the first touch of the output memory, is at 1000 Hz within 1.25x that
+    at 100 Hz (linear in the samples)."""
+    from chuteviz.physics.outputs import OUTPUT_NAMES
+
+    print("\nscaling (pitch-10, median of %d; the 1000 Hz rows run once):" % repeat)
+    print(f"  {'output':>18} {'samples':>9} {'wall':>10} {'first touch':>11} "
+          f"{'per sim. s':>10} {'per sample':>10} {'less touch':>10}")
+    net = {}
+    rows = [(f"{r:g} Hz", {"solver.output_rate_hz": r}, {}) for r in (1.0, 20.0, 100.0, 1000.0)]
+    rows.append(("1000 Hz, streamed", {"solver.output_rate_hz": 1000.0}, {"retain_hz": 20.0}))
+    for label, over, kw in rows:
+        case = chuteviz.load_case("pitch-10", over)
+        wall, traj = _median_run(case, 1 if "1000" in label else repeat, **kw)
+        n = traj.metadata.get("samples_streamed", len(traj))
+        touch = first_touch_s(len(traj) * len(OUTPUT_NAMES) * 8 * 5 // 4)  # + capacity slack
+        net[label] = (wall - touch) / n
+        print(f"  {label:>18} {n:9d} {wall * 1e3:8.1f} ms {touch * 1e3:8.1f} ms "
+              f"{wall / traj.time_s[-1] * 1e6:7.1f} us {wall / n * 1e9:7.0f} ns "
+              f"{net[label] * 1e9:7.0f} ns")
+    print(f"  {'release altitude':>18} {'descent':>9} {'wall':>10} {'':>11} {'per sim. s':>10}")
+    for km in (10.0, 20.0, 40.0, 80.0):
+        case = chuteviz.load_case("pitch-10", {"initial.altitude_m": km * 1e3})
+        wall, traj = _median_run(case, repeat)
+        print(f"  {km:>15g} km {traj.time_s[-1]:7.0f} s {wall * 1e3:8.1f} ms {'':>11} "
+              f"{wall / traj.time_s[-1] * 1e6:7.1f} us")
+    # kept in memory, a 1000 Hz run is its output's first touch here (1.6 GB: tens of us
+    # per page on this VM); streamed, it reuses one segment's array, so it shows the cost
+    ratio = net["1000 Hz, streamed"] / net["20 Hz"]
+    ok = ratio <= 1.25
+    print(f"cost per sample, 1000 Hz streamed / 20 Hz (less first touch): {ratio:.2f} "
+          f"(linear: <= 1.25): {'PASS' if ok else 'FAIL'}")
+    return ok
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=9, help="timed repetitions of chuteviz")
     ap.add_argument("--reference-repeat", type=int, default=3,
                     help="timed repetitions of the reference")
+    ap.add_argument("--no-scaling", action="store_true", help="skip the scaling table")
     args = ap.parse_args()
     case = chuteviz.load_case("pitch-10")
 
@@ -156,6 +222,8 @@ def main() -> None:
         raise SystemExit("FAIL: trajectories disagree")
     ok = reference / product >= 30.0
     print(f"{'PASS' if ok else 'FAIL'} (target: >= 30x the solve_ivp reference)")
+    if not args.no_scaling:
+        ok &= scaling_table(max(3, args.repeat // 3))
     raise SystemExit(0 if ok else 1)
 
 
