@@ -13,7 +13,10 @@ process chuteviz runs, median of ``--repeat`` runs each:
 * the full run: the default case (20 Hz, every output column); target <= 2x the C time.
 
 Times are whole ``chuteviz.simulate`` calls (packing the case, integrating, building the
-result); the solver loop's own time (``traj.solver.wall_time_s``) is printed beside them.
+result), the best of 3 per round; each round runs C then chuteviz back to back, and the
+ratios are medians over ``--repeat`` rounds, so that the machine's noise hits both alike.
+Beside the full run, the floor it cannot go under beyond the C time: writing its 54 output
+columns into fresh memory, measured in the same round.
 
 chuteviz's case is its own pitch-10 (tabulated DGB coefficients, its apparent-mass model), so
 the step and RHS counts are printed beside the times: the ratio of times per RHS call is the
@@ -30,6 +33,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 import chuteviz
 from chuteviz import simulation
 
@@ -39,59 +44,92 @@ TARGET_INTEGRATION = 1.3
 TARGET_FULL = 2.0
 
 
-def c_limit(source: Path) -> dict:
-    """Compile and run the C reference; its printed figures."""
+def c_runner(source: Path, workdir: Path):
+    """Compile the C reference once; a function that runs it and returns its figures."""
     if not source.is_file():
         raise SystemExit(f"no C reference at {source}; give --c-source PATH")
     if not shutil.which("gcc"):
         raise SystemExit("gcc is needed to build the C reference")
-    with tempfile.TemporaryDirectory() as d:
-        exe = Path(d) / "descent"
-        subprocess.run(["gcc", "-O2", str(source), "-lm", "-o", str(exe)], check=True)
+    exe = workdir / "descent"
+    subprocess.run(["gcc", "-O2", str(source), "-lm", "-o", str(exe)], check=True)
+
+    def run() -> dict:
         out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
-    words = out.split()
-    return {k: float(v) for k, v in zip(words[::2], words[1::2])}
+        words = out.split()
+        return {k: float(v) for k, v in zip(words[::2], words[1::2])}
+    return run
 
 
-def timed(case, repeat: int):
-    """(median wall time [s], the last trajectory) of ``repeat`` simulations."""
-    times, traj = [], None
-    for _ in range(repeat):
+def best_of(case, n: int = 3):
+    """(best wall time [s] of ``n`` simulations, the last trajectory)."""
+    best, traj = float("inf"), None
+    for _ in range(n):
         t0 = time.perf_counter()
         traj = chuteviz.simulate(case)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), traj
+        best = min(best, time.perf_counter() - t0)
+    return best, traj
+
+
+def output_floor_s(n_samples: int) -> float:
+    """Writing every output column of ``n_samples`` into fresh memory (what the full run
+    must at least do beyond integrating), best of 3."""
+    from chuteviz.physics.outputs import OUTPUT_NAMES
+
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        a = np.empty((len(OUTPUT_NAMES), n_samples))
+        a.fill(1.0)
+        best = min(best, time.perf_counter() - t0)
+        del a
+    return best
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=9)
+    ap.add_argument("--repeat", type=int, default=7, help="paired rounds (median reported)")
     ap.add_argument("--c-source", type=Path, default=C_SOURCE)
     args = ap.parse_args()
-    c = c_limit(args.c_source)
     simulation.ensure_compiled()
     matched = chuteviz.load_case("pitch-10", {"solver.rtol": 1e-6, "solver.atol": 1e-6,
                                               "solver.max_step_s": 0.5,
                                               "solver.output_rate_hz": 0.01})
-    integ, ti = timed(matched, args.repeat)
-    full, tf = timed(chuteviz.load_case("pitch-10"), args.repeat)
-    c_ns = 1e9 * c["best_wall_s"] / c["rhs_calls"]
-    print(f"C limit (gcc -O2, best of 5)      {c['best_wall_s'] * 1e3:8.2f} ms  "
-          f"{c['steps']:.0f} steps, {c['rhs_calls']:.0f} RHS, {c_ns:.0f} ns/RHS, "
-          f"impact {c['impact_t_s']:.1f} s")
-    rows = []
-    for label, t, traj, target in (("integration only (matched)", integ, ti, TARGET_INTEGRATION),
-                                   ("full run, 20 Hz, all columns", full, tf, TARGET_FULL)):
+    full_case = chuteviz.load_case("pitch-10")
+    rounds = []
+    with tempfile.TemporaryDirectory() as d:
+        run_c = c_runner(args.c_source, Path(d))
+        for _ in range(args.repeat):  # each round: C, then chuteviz, back to back
+            c = run_c()
+            ti, traj_i = best_of(matched)
+            tf, traj_f = best_of(full_case)
+            rounds.append((c, ti, tf, output_floor_s(len(traj_f))))
+    c = rounds[-1][0]
+    med = statistics.median
+    c_s = med(r[0]["best_wall_s"] for r in rounds)
+    integ = med(r[1] / r[0]["best_wall_s"] for r in rounds)
+    full = med(r[2] / r[0]["best_wall_s"] for r in rounds)
+    floor = med(r[3] for r in rounds)
+    full_vs_floor = med(r[2] / (r[0]["best_wall_s"] + r[3]) for r in rounds)
+    c_ns = 1e9 * c_s / c["rhs_calls"]
+    print(f"C limit (gcc -O2, best of 5 per round) {c_s * 1e3:8.2f} ms  {c['steps']:.0f} steps, "
+          f"{c['rhs_calls']:.0f} RHS, {c_ns:.0f} ns/RHS, impact {c['impact_t_s']:.1f} s")
+    ok = True
+    for label, ratio, traj, target in (
+            ("integration only (matched)", integ, traj_i, TARGET_INTEGRATION),
+            ("full run, 20 Hz, all columns", full, traj_f, TARGET_FULL)):
         st = traj.solver
-        ratio = t / c["best_wall_s"]
-        per_rhs = 1e9 * t / st.rhs_evaluations / c_ns
-        ok = ratio <= target
-        rows.append(ok)
-        print(f"{label:<33} {t * 1e3:8.2f} ms  (solver loop {st.wall_time_s * 1e3:.2f} ms) "
-              f"{st.steps} steps, {st.rhs_evaluations} RHS, impact {traj.time_s[-1]:.1f} s: "
-              f"{ratio:.2f}x the C time ({per_rhs:.2f}x per RHS call); target <= {target:g}x: "
-              f"{'PASS' if ok else 'FAIL'}")
-    return 0 if all(rows) else 1
+        per_rhs = ratio * c["rhs_calls"] / st.rhs_evaluations
+        good = ratio <= target
+        ok &= good
+        print(f"{label:<30} {ratio * c_s * 1e3:8.2f} ms  {st.steps} steps, "
+              f"{st.rhs_evaluations} RHS, impact {traj.time_s[-1]:.1f} s: {ratio:.2f}x the C "
+              f"time ({per_rhs:.2f}x per RHS call); target <= {target:g}x: "
+              f"{'PASS' if good else 'FAIL'}")
+    print(f"  the full run's floor beyond C: writing its {len(traj_f)} x 54 outputs into fresh "
+          f"memory, {floor * 1e3:.1f} ms ({floor / c_s:.1f}x the C time by itself); the full "
+          f"run is {full_vs_floor:.2f}x (C + that floor)")
+    print(f"medians of {args.repeat} paired rounds")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
