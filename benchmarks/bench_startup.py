@@ -1,0 +1,80 @@
+"""Benchmark: how long the command line takes to start, against the floors under it.
+
+    python benchmarks/bench_startup.py [--repeat N]
+
+Whole-process wall times (warm caches: numba's kernels compiled once before), medians of
+``--repeat`` paired rounds. Each round runs, back to back:
+
+* ``python -c pass``: the interpreter and its site packages;
+* the numba floor: a process that imports numba and calls one cached ``@njit`` function
+  (what any numba program pays before its first compiled call);
+* ``python -c "import chuteviz"``;
+* ``chuteviz simulate pitch-10`` (the full 80 km descent, 20 Hz, its summary printed).
+
+Targets (issue 15): ``import chuteviz`` <= 0.25 s; ``chuteviz simulate pitch-10`` <= 0.35 s.
+Prints PASS or FAIL for each, and ``simulate`` less the numba floor, which is what chuteviz
+itself costs on top of the numba it is built on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+NUMBA_FLOOR = """
+from numba import njit
+@njit(cache=True)
+def f(x):
+    return x + 1.0
+f(1.0)
+"""
+
+
+def wall(cmd: list[str], cwd: Path) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=cwd, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        floor = tmp / "numba_floor.py"
+        floor.write_text(NUMBA_FLOOR)
+        cmds = {
+            "python -c pass": [sys.executable, "-c", "pass"],
+            "numba floor (one cached @njit call)": [sys.executable, str(floor)],
+            "import chuteviz": [sys.executable, "-c", "import chuteviz"],
+            "chuteviz simulate pitch-10": [sys.executable, "-m", "chuteviz", "simulate",
+                                           "pitch-10"],
+        }
+        for cmd in cmds.values():  # warm: compile or load every cache once
+            wall(cmd, tmp)
+        rows = {k: [] for k in cmds}
+        for _ in range(args.repeat):
+            for k, cmd in cmds.items():
+                rows[k].append(wall(cmd, tmp))
+    m = {k: statistics.median(v) for k, v in rows.items()}
+    for k, v in m.items():
+        print(f"{k:<38} {v:6.2f} s   (range {min(rows[k]):.2f}-{max(rows[k]):.2f} s)")
+    sim, numba = m["chuteviz simulate pitch-10"], m["numba floor (one cached @njit call)"]
+    print(f"simulate less the numba floor           {sim - numba:6.2f} s")
+    ok = True
+    for k, target in (("import chuteviz", 0.25), ("chuteviz simulate pitch-10", 0.35)):
+        good = m[k] <= target
+        ok &= good
+        print(f"{k}: {m[k]:.2f} s, target <= {target:g} s: {'PASS' if good else 'FAIL'}")
+    print(f"medians of {args.repeat} paired rounds")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
