@@ -284,11 +284,12 @@ def out_of_range(aux, p, atm, wind):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux, with_aux=True):
+def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux, with_aux=True, with_derivative=True):
     """Time derivative of the state, and the derived quantities, at (t, y).
 
     ``with_aux=False`` leaves ``aux`` alone (the integrator's inner stages, whose derived
-    quantities nobody reads); the derivative is the same to the bit.
+    quantities nobody reads); ``with_derivative=False`` fills ``aux`` only and leaves ``dy``
+    alone (an output sample). Either way the numbers written are the same to the bit.
 
     Implements the seed's Section II equations with the consistent gravity-moment sign (or
     the printed one when ``p[P_PUBLISHED] == 1``); see docs/equations.md, eqs. (1)-(9).
@@ -348,6 +349,29 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux, with_aux=True):
     vc = np.sqrt(lat * lat + vcz * vcz)
     alpha = np.arctan2(lat, vcz)
     qdyn = 0.5 * rho * vc * vc
+    if with_aux:
+        aux[A_H_CG] = h_cg
+        aux[A_H_CANOPY] = h_c
+        aux[A_H_PAYLOAD] = h_p
+        aux[A_RHO] = rho
+        aux[A_SOUND] = snd
+        aux[A_MU] = mu
+        aux[A_TEMP] = temp
+        aux[A_AIRSPEED] = vc
+        aux[A_ALPHA] = alpha
+        aux[A_QDYN] = qdyn
+        aux[A_MACH] = vc / snd
+        aux[A_RE] = rho * vc * p[P_D0] / mu
+        aux[A_MAPP] = m_app
+        aux[A_LP] = l_p
+        aux[A_LC] = l_c
+        aux[A_ITOT] = i_tot
+        aux[A_WIND_E] = we
+        aux[A_WIND_N] = wn
+        aux[A_WIND_U] = wu
+        aux[A_AIR_PATH] = s_air
+        if not with_derivative:
+            return
 
     # C_T, C_N on the uniform alpha grid; F = -q S (C_N e_lat + C_T e_z)
     xa = alpha / p[P_AERO_DA]
@@ -423,28 +447,6 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux, with_aux=True):
     # shedding phase accumulator: f_PVS = St V / d_p (seed IV.B eq. 7) at the canopy airspeed
     dy[12] = 2.0 * np.pi * p[P_ST] * vc / p[P_DP]
 
-    if not with_aux:
-        return
-    aux[A_H_CG] = h_cg
-    aux[A_H_CANOPY] = h_c
-    aux[A_H_PAYLOAD] = h_p
-    aux[A_RHO] = rho
-    aux[A_SOUND] = snd
-    aux[A_MU] = mu
-    aux[A_TEMP] = temp
-    aux[A_AIRSPEED] = vc
-    aux[A_ALPHA] = alpha
-    aux[A_QDYN] = qdyn
-    aux[A_MACH] = vc / snd
-    aux[A_RE] = rho * vc * p[P_D0] / mu
-    aux[A_MAPP] = m_app
-    aux[A_LP] = l_p
-    aux[A_LC] = l_c
-    aux[A_ITOT] = i_tot
-    aux[A_WIND_E] = we
-    aux[A_WIND_N] = wn
-    aux[A_WIND_U] = wu
-    aux[A_AIR_PATH] = s_air
 
 
 # ------------------------------------------------------------------------------------------
@@ -534,7 +536,7 @@ def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
     for j in range(NY):
         ys[j] = y[j]
     ys[8], ys[9], ys[10], ys[11] = w, x, yy, z
-    rhs(t, ys, p, atm, aero, wind, gusts, gust_t0, scratch_dy, aux)
+    rhs(t, ys, p, atm, aero, wind, gusts, gust_t0, scratch_dy, aux, True, False)
     o[O_TIME] = t
     for j in range(5):  # STATE_OUTPUTS: u, v, w, P, Q
         o[O_U + j] = ys[3 + j]
