@@ -6,7 +6,7 @@ Baseline, measured in the same run: one mode profile (one case, 161 altitudes: t
 and eigenvalues at each) with ``stability.modes``. Then the map over
 canopy.trailing_distance_m = 20..120 m x payload.mass_kg = 400..3000 kg with 1 and 2
 workers. Reported: wall times, cells per second, the map's time over (cells x the per-cell
-core time), and the target (under 60 s on 2 cores).
+core time), and the target (41 x 41 in at most 1 s on 2 workers; issue 15).
 """
 
 from __future__ import annotations
@@ -57,9 +57,10 @@ def main() -> None:
               f"{cells / walls[workers]:.0f} cells/s, {walls[workers] / (cells * cell):.2f} x "
               f"(cells x one cell)")
     assert np.isfinite(smap.min_damping_ratio).all()
-    print(f"2-worker speed-up {walls[1] / walls[2]:.2f}; target < 60 s on 2 cores: "
-          f"{'PASS' if walls[2] < 60 else 'FAIL'}")
-
+    ok = walls[2] <= 1.0
+    print(f"2-worker speed-up {walls[1] / walls[2]:.2f}; 41 x 41 on 2 workers "
+          f"{walls[2]:.2f} s, target <= 1 s (issue 15; was < 60 s): {'PASS' if ok else 'FAIL'}")
+    raise SystemExit(0 if ok else 1)
 
 if __name__ == "__main__":
     main()

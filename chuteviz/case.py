@@ -389,22 +389,51 @@ def _build(cls, data: dict, prefix: str):
                 raise CaseError(key, "must be a table ([" + key + "])")
             kwargs[name] = _build(tp, data[name], key)
             continue
-        value = _coerce(data[name], tp, key)
-        floats = [v for v in (value if isinstance(value, tuple) else (value,))
-                  if isinstance(v, float)]
-        if f.metadata.get("finite", True) and not all(math.isfinite(v) for v in floats):
-            raise CaseError(key, f"must be finite (got {value})")
-        check = f.metadata.get("check")
-        if check is not None:
-            problem = check(value)
-            if problem:
-                raise CaseError(key, problem)
-        big = [v for v in floats if math.isfinite(v) and abs(v) > MAX_MAGNITUDE]
-        if big:
-            raise CaseError(key, f"{big[0]:g} is beyond any physical system (|value| <= "
-                                 f"{MAX_MAGNITUDE:g}); check the units")
-        kwargs[name] = value
+        kwargs[name] = _field_value(f, tp, data[name], key)
     return cls(**kwargs)
+
+
+def _field_value(f: dataclasses.Field, tp, raw, key: str):
+    """One field's value from plain data, coerced to its type and checked (finite, its own
+    check, magnitude)."""
+    value = _coerce(raw, tp, key)
+    floats = [v for v in (value if isinstance(value, tuple) else (value,))
+              if isinstance(v, float)]
+    if f.metadata.get("finite", True) and not all(math.isfinite(v) for v in floats):
+        raise CaseError(key, f"must be finite (got {value})")
+    check = f.metadata.get("check")
+    if check is not None:
+        problem = check(value)
+        if problem:
+            raise CaseError(key, problem)
+    big = [v for v in floats if math.isfinite(v) and abs(v) > MAX_MAGNITUDE]
+    if big:
+        raise CaseError(key, f"{big[0]:g} is beyond any physical system (|value| <= "
+                             f"{MAX_MAGNITUDE:g}); check the units")
+    return value
+
+
+def replace_value(case: "Case", key: str, value) -> "Case":
+    """``case.with_overrides({key: value})`` for one plain dotted key (no ``[i]`` index),
+    with the same checks of that field and of the whole case, without rebuilding every
+    field: what a stability map or a sweep does for each of its thousands of cells. Other
+    keys go through :meth:`Case.with_overrides`."""
+    names = key.split(".")
+    objs = [case]
+    for name in names[:-1]:
+        objs.append(getattr(objs[-1], name, None))
+    leaf = objs[-1]
+    if "[" in key or not dataclasses.is_dataclass(leaf):
+        return case.with_overrides({key: value})
+    hints, fields = _fields_of(type(leaf))
+    f = fields.get(names[-1])
+    if f is None or dataclasses.is_dataclass(hints[f.name]):
+        return case.with_overrides({key: value})
+    new = dataclasses.replace(leaf, **{f.name: _field_value(f, hints[f.name], value, key)})
+    for obj, name in zip(reversed(objs[:-1]), reversed(names[:-1])):
+        new = dataclasses.replace(obj, **{name: new})
+    _validate_case(new)
+    return new
 
 
 def _validate_gusts(w: WindSpec) -> None:

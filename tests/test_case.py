@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 
 import pytest
@@ -151,3 +152,41 @@ def test_cubic_mass_scaling_follows_the_diameter():
 
     traj = chuteviz.simulate(cubic.with_overrides({"solver.max_time_s": 0.1}))
     assert traj.payload_to_cg_m[0] == pytest.approx(28.8, rel=1e-3)
+
+
+def test_replace_value_is_with_overrides_for_every_plain_key():
+    """The stability map's fast path (one field replaced, that field and the whole case
+    checked) gives the case with_overrides builds, for every number of the gust preset
+    (plain keys; an indexed key goes through with_overrides itself), and refuses what it
+    refuses, with the same message."""
+    import dataclasses
+
+    from chuteviz.case import CaseError, replace_value
+
+    case = load_case("gust-25-cross")
+    keys = []
+
+    def walk(obj, prefix):
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if dataclasses.is_dataclass(v):
+                walk(v, f"{prefix}{f.name}.")
+            elif isinstance(v, float):
+                keys.append((f"{prefix}{f.name}", v))
+    walk(case, "")
+    assert len(keys) >= 25
+    for key, v in keys + [("wind.gusts[0].magnitude_m_s", 3.0)]:
+        new = v * 1.1 + 0.5
+        try:
+            want = case.with_overrides({key: new})
+        except CaseError as e:
+            with pytest.raises(CaseError, match=re.escape(str(e))):
+                replace_value(case, key, new)
+            continue
+        assert replace_value(case, key, new) == want, key
+    for bad in (-1.0, float("nan"), 1e30):
+        with pytest.raises(CaseError) as fast:
+            replace_value(case, "payload.mass_kg", bad)
+        with pytest.raises(CaseError) as slow:
+            case.with_overrides({"payload.mass_kg": bad})
+        assert str(fast.value) == str(slow.value)

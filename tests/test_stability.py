@@ -285,3 +285,41 @@ def test_the_default_altitudes_are_the_cases_own():
     stops at the release altitude instead of leaving the table (issue 13)."""
     prof = st.modes(load_case("msl-mars"))
     assert prof.altitude_m.min() == 0.0 and prof.altitude_m.max() == pytest.approx(11000.0)
+
+
+def test_small_eigenvalue_solver_matches_lapack():
+    """chuteviz.analysis.eigen (balancing, Hessenberg reduction, shifted QR, compiled) against
+    LAPACK (numpy.linalg.eigvals), the independent implementation: 3 x 3 and 4 x 4 matrices,
+    random, badly scaled (entries over six decades, as a Jacobian's speeds, rates and angles
+    are), with repeated and complex eigenvalues, and every block of the baseline's
+    Jacobians: each eigenvalue within 1e-10 of the largest modulus."""
+    from chuteviz.analysis import eigen
+
+    rng = np.random.default_rng(3)
+    mats = []
+    for n in (3, 4):
+        for _ in range(2000):
+            a = rng.normal(size=(n, n))
+            if _ % 2:
+                a *= 10.0 ** rng.uniform(-3, 3, size=(n, n))
+            mats.append(a)
+        mats.append(np.eye(n))                                  # repeated
+        mats.append(np.diag(np.ones(n - 1), 1))                 # defective (nilpotent)
+        r = np.zeros((n, n))
+        r[0, 1], r[1, 0] = 1.0, -1.0                            # a rotation: +-i
+        mats.append(r)
+    jacs = st.modes(load_case("baseline")).jacobians
+    for j in jacs:
+        mats += [j[np.ix_([0, 2, 4, 6], [0, 2, 4, 6])], j[np.ix_([1, 3, 5], [1, 3, 5])]]
+    wr, wi = np.empty(4), np.empty(4)
+    for a in mats:
+        n = a.shape[0]
+        work = np.array(a, dtype=float)
+        assert eigen.eigenvalues(work, n, wr, wi)
+        got = wr[:n] + 1j * wi[:n]
+        ref = np.linalg.eigvals(a)
+        tol = 1e-10 * max(np.abs(ref).max(), 1e-300)
+        if np.array_equal(a, np.diag(np.ones(n - 1), 1)):
+            tol = 1e-7  # defective: LAPACK's own zeros are only good to eps**(1/n)
+        for z in ref:  # every LAPACK eigenvalue has a partner here
+            assert np.min(np.abs(got - z)) <= tol, (a, got, ref)

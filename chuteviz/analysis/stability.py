@@ -56,8 +56,9 @@ from typing import Mapping, Sequence
 import numpy as np
 from numba import njit
 
+from chuteviz.analysis import eigen
 from chuteviz.analysis.metrics import BANDS
-from chuteviz.case import Case, CaseError
+from chuteviz.case import Case, CaseError, replace_value
 from chuteviz.errors import ChutevizError
 from chuteviz.physics import aero, shedding
 from chuteviz.physics import dynamics as dyn
@@ -275,6 +276,7 @@ def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess, with_error=T
 
 @njit(cache=True, error_model="numpy")
 def _block_eigs(jac, idx):
+    """LAPACK's eigenvalues of the block ``jac[idx][:, idx]`` (the fallback)."""
     m = idx.shape[0]
     a = np.empty((m, m), dtype=np.complex128)
     for i in range(m):
@@ -286,19 +288,32 @@ def _block_eigs(jac, idx):
 @njit(cache=True, error_model="numpy")
 def damping_profile(jacs, ok, neutral_tol):
     """Least damping ratio and largest real part over all eigenvalues at each altitude,
-    leaving out neutral eigenvalues (|lambda| < neutral_tol: the glide azimuth)."""
+    leaving out neutral eigenvalues (|lambda| < neutral_tol: the glide azimuth). The
+    eigenvalues of each block come from :func:`chuteviz.analysis.eigen.eigenvalues`, or from
+    LAPACK if its iteration does not converge."""
     n = jacs.shape[0]
     zeta = np.full(n, np.nan)
     sigma = np.full(n, np.nan)
     lon = np.array([0, 2, 4, 6])
     lat = np.array([1, 3, 5])
+    a = np.empty((4, 4))
+    wr = np.empty(4)
+    wi = np.empty(4)
     for i in range(n):
         if not ok[i]:
             continue
         zmin = 2.0
         smax = -1e300
         for blk in range(2):
-            ev = _block_eigs(jacs[i], lon if blk == 0 else lat)
+            idx = lon if blk == 0 else lat
+            m = idx.shape[0]
+            for r in range(m):
+                for c in range(m):
+                    a[r, c] = jacs[i, idx[r], idx[c]]
+            if eigen.eigenvalues(a, m, wr, wi):
+                ev = wr[:m] + 1j * wi[:m]
+            else:
+                ev = _block_eigs(jacs[i], idx)
             for lam in ev:
                 mag = abs(lam)
                 if mag < neutral_tol:
@@ -333,13 +348,22 @@ def _speed_guess(case: Case, packed: PackedCase, altitudes_m, alpha_t) -> np.nda
     if not ct > 0:
         raise StabilityError(f"canopy.aero: C_T = {ct:g} at the trim angle "
                              f"{math.degrees(alpha_t):.1f} deg; no steady descent exists")
-    rho = np.array([float(_density_at(packed, h)) for h in altitudes_m])
+    rho = _density_at(packed, altitudes_m)
     return shedding.steady_descent_velocity(rho, case.system_mass_kg,
                                             drag_area_m2(case, ct), gravity_for(case))
 
 
-def _density_at(packed, h):
-    return dyn._density(float(h), packed.params, packed.atm)
+def _density_at(packed, altitudes_m) -> np.ndarray:
+    """Density [kg/m^3] at altitudes above ground: the kernel's table lookup
+    (dynamics._cell and _density, the same operations), vectorised."""
+    p, atm = packed.params, packed.atm
+    n = atm.shape[0]
+    x = (np.asarray(altitudes_m, dtype=float) + p[dyn.P_ELEV] - p[dyn.P_ATM_H0]) \
+        / p[dyn.P_ATM_DH]
+    x = np.minimum(np.maximum(x, 0.0), n - 1.0)
+    i = np.minimum(x.astype(np.int64), n - 2)
+    f = x - i
+    return (1.0 - f) * atm[i, 0] + f * atm[i + 1, 0]
 
 
 @dataclass(frozen=True)
@@ -647,7 +671,9 @@ def _validate_key(case: Case, key: str, value: float) -> Case:
 def _map_cell(args):
     """Least damping, largest growth rate and crossing altitude of one map cell."""
     case, overrides, h, tol = args
-    c = case.with_overrides(overrides)
+    c = case
+    for key, value in overrides.items():
+        c = replace_value(c, key, value)
     packed = pack(c)
     cands = _trim_candidates(c)
     alpha_t = cands[0][0]
