@@ -125,7 +125,7 @@ def messages(chunks: list[bytes]):
     for c in chunks:
         p = 0
         while p < len(c):
-            op, length = c[p], int.from_bytes(c[p + 1:p + 9], "little")
+            length = int.from_bytes(c[p + 1:p + 9], "little")
             body = p + 9
             cid = int.from_bytes(c[body:body + 2], "little")
             lt = int.from_bytes(c[body + 6:body + 14], "little")

@@ -400,10 +400,12 @@ def test_a_streamed_run_keeps_what_a_run_at_the_retained_rate_gives():
     np.testing.assert_array_equal(kept.time_s[-1], plain.time_s[-1])
     import dataclasses
 
-    def printed(traj):  # the summary text without the solver line (its wall time)
-        return str(dataclasses.replace(traj.summary(), solver=None))
+    def printed(traj):  # the summary without its header and solver line (wall time)
+        return str(dataclasses.replace(traj.summary(), solver=None, header=""))
 
     assert printed(kept) == printed(at20)
+    assert "238991 samples at 100 Hz; summary from 47799 samples at 20 Hz" in \
+        kept.summary().header
 
 
 def test_a_run_longer_than_its_estimate_continues_in_a_new_block(monkeypatch):

@@ -83,7 +83,7 @@ def hessenberg(a, n):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def hqr(a, n, wr, wi):
+def hqr(a, n, wr, wi):  # noqa: C901 - EISPACK's hqr, kept in its shape to be checked
     """Eigenvalues (wr + i wi) of the upper Hessenberg a[:n, :n] (destroyed), by the shifted
     QR algorithm (EISPACK hqr, Numerical Recipes 11.6). Returns False if it did not
     converge in 30 iterations per eigenvalue."""
@@ -97,24 +97,24 @@ def hqr(a, n, wr, wi):
     while nn >= 0:
         its = 0
         while True:
-            l = nn
-            while l >= 1:
-                s = abs(a[l - 1, l - 1]) + abs(a[l, l])
+            lo = nn
+            while lo >= 1:
+                s = abs(a[lo - 1, lo - 1]) + abs(a[lo, lo])
                 if s == 0.0:
                     s = anorm
-                if abs(a[l, l - 1]) + s == s:
-                    a[l, l - 1] = 0.0
+                if abs(a[lo, lo - 1]) + s == s:
+                    a[lo, lo - 1] = 0.0
                     break
-                l -= 1
+                lo -= 1
             x = a[nn, nn]
-            if l == nn:
+            if lo == nn:
                 wr[nn] = x + t
                 wi[nn] = 0.0
                 nn -= 1
                 break
             y = a[nn - 1, nn - 1]
             w = a[nn, nn - 1] * a[nn - 1, nn]
-            if l == nn - 1:
+            if lo == nn - 1:
                 p = 0.5 * (y - x)
                 q = p * p + w
                 z = math.sqrt(abs(q))
@@ -142,7 +142,7 @@ def hqr(a, n, wr, wi):
                 w = -0.4375 * s * s
             its += 1
             m = nn - 2
-            while m >= l:
+            while m >= lo:
                 z = a[m, m]
                 r = x - z
                 s = y - z
@@ -153,7 +153,7 @@ def hqr(a, n, wr, wi):
                 p /= s
                 q /= s
                 r /= s
-                if m == l:
+                if m == lo:
                     break
                 u = abs(a[m, m - 1]) * (abs(q) + abs(r))
                 v = abs(p) * (abs(a[m - 1, m - 1]) + abs(z) + abs(a[m + 1, m + 1]))
@@ -182,7 +182,7 @@ def hqr(a, n, wr, wi):
                     s = -s
                 if s != 0.0:
                     if k == m:
-                        if l != m:
+                        if lo != m:
                             a[k, k - 1] = -a[k, k - 1]
                     else:
                         a[k, k - 1] = -s * x
@@ -200,7 +200,7 @@ def hqr(a, n, wr, wi):
                         a[k + 1, j] -= p * y
                         a[k, j] -= p * x
                     mmin = nn if nn < k + 3 else k + 3
-                    for i in range(l, mmin + 1):
+                    for i in range(lo, mmin + 1):
                         p = x * a[i, k] + y * a[i, k + 1]
                         if k != nn - 1:
                             p += z * a[i, k + 2]

@@ -91,19 +91,20 @@ class StabilityError(ChutevizError):
 # compiled core
 
 
-@njit(cache=True, error_model="numpy")
-def _frozen(h, p, atm):
-    """Parameters and a two-row atmosphere table frozen at the CG altitude h [m]."""
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _frozen(h, p, atm, q, table):
+    """Parameters ``q`` (a copy of ``p``) and a two-row atmosphere ``table`` frozen at the CG
+    altitude h [m], filled in place; returns the density there."""
     rho, snd, mu, temp = dyn._atm(h, p, atm)
-    q = p.copy()
+    for k in range(p.shape[0]):
+        q[k] = p[k]
     q[dyn.P_ATM_H0] = -1.0e9  # the whole altitude range maps into the single cell
     q[dyn.P_ATM_DH] = 2.0e9
     q[dyn.P_ELEV] = 0.0
     q[dyn.P_SHED_C] = 0.0
-    table = np.empty((2, 4))
     for k in range(2):
         table[k, 0], table[k, 1], table[k, 2], table[k, 3] = rho, snd, mu, temp
-    return q, table, rho
+    return rho
 
 
 _NO_WIND = np.zeros((0, dyn.WIND_COLUMNS))
@@ -177,32 +178,59 @@ def _jacobian(x, h, q, table, aero, rel, y, dy, aux):
     return jac
 
 
-@njit(cache=True, error_model="numpy")
-def _trim(h, q, table, aero, guess, y, dy, aux):
-    """Newton on (u, w, r_y) with v = P = Q = r_x = 0: (x, converged, residual)."""
-    x = np.zeros(7)
-    x[0], x[2], x[6] = guess[0], guess[1], guess[2]
-    f0 = np.zeros(7)
-    full = np.zeros((7, 7))
-    xp, f1, f2 = np.empty(7), np.empty(7), np.empty(7)
-    jac = np.zeros((3, 3))
-    rhs_v = np.zeros(3)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _solve3(a, b, x):
+    """x = -a^-1 b for 3 x 3 ``a`` by Gaussian elimination with partial pivoting (``a`` and
+    ``b`` are overwritten). False if ``a`` is singular: a zero or non-finite pivot."""
+    for c in range(3):
+        p = c
+        for r in range(c + 1, 3):
+            if abs(a[r, c]) > abs(a[p, c]):
+                p = r
+        if not abs(a[p, c]) > 1e-300:
+            return False
+        if p != c:
+            for k in range(3):
+                a[c, k], a[p, k] = a[p, k], a[c, k]
+            b[c], b[p] = b[p], b[c]
+        for r in range(c + 1, 3):
+            f = a[r, c] / a[c, c]
+            for k in range(c, 3):
+                a[r, k] -= f * a[c, k]
+            b[r] -= f * b[c]
+    for c in range(2, -1, -1):
+        acc = -b[c]
+        for k in range(c + 1, 3):
+            acc -= a[c, k] * x[k]
+        x[c] = acc / a[c, c]
+    return True
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _trim(h, q, table, aero, g_u, g_w, g_ry, y, dy, aux, x, f0, full, xp, f1, f2, jac, rhs_v,
+          dx):
+    """Newton on (u, w, r_y) with v = P = Q = r_x = 0 from the guess (g_u, g_w, g_ry), into
+    ``x``; the other arrays are scratch. Returns (converged, residual)."""
+    for k in range(7):
+        x[k] = 0.0
+    x[0], x[2], x[6] = g_u, g_w, g_ry
     res = 1e300
     for _ in range(40):
         _f(x, h, q, table, aero, y, dy, aux, f0)
         scale_a = q[dyn.P_G]
         res = max(abs(f0[0]), abs(f0[2])) / scale_a + abs(f0[4]) / (scale_a / q[dyn.P_L])
         if res < 1e-12:
-            return x, True, res
+            return True, res
         # only the three columns Newton uses (the same numbers as the full Jacobian's)
         _jacobian_columns(x, _TRIM_X, h, q, table, aero, 1e-6, y, dy, aux, xp, f1, f2, full)
+        finite = True
         for i in range(3):
             rhs_v[i] = f0[_TRIM_F[i]]
             for j in range(3):
                 jac[i, j] = full[_TRIM_F[i], _TRIM_X[j]]
-        if not np.all(np.isfinite(jac)) or abs(np.linalg.det(jac)) < 1e-300:
-            return x, False, res
-        dx = np.linalg.solve(jac, -rhs_v)
+                finite = finite and math.isfinite(jac[i, j])
+        if not finite or not _solve3(jac, rhs_v, dx):
+            return False, res
         # damp steps that would flip the descent or jump far in angle
         lim = 1.0
         if abs(dx[1]) > 0.5 * abs(x[2]):
@@ -211,7 +239,7 @@ def _trim(h, q, table, aero, guess, y, dy, aux):
             lim = min(lim, 0.2 / abs(dx[2]))
         for j in range(3):
             x[_TRIM_X[j]] += lim * dx[j]
-    return x, False, res
+    return False, res
 
 
 @njit(cache=True, error_model="numpy")
@@ -236,25 +264,27 @@ def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess, with_error=T
     xp, f1, f2 = np.empty(7), np.empty(7), np.empty(7)
     j2 = np.zeros((7, 7))
     f = np.zeros(7)
+    x, f0, full = np.zeros(7), np.zeros(7), np.zeros((7, 7))
+    jac, rhs_v, dx = np.zeros((3, 3)), np.zeros(3), np.zeros(3)
+    q, table = p.copy(), np.empty((2, 4))
     order = np.argsort(-altitudes)
     prev = np.zeros(3)
     have_prev = False
     for k in range(n):
         i = order[k]
         h = altitudes[i]
-        q, table, rho = _frozen(h, p, atm)
-        rhos[i] = rho
-        guess = np.array([v_guess[i] * math.sin(alpha_trim), v_guess[i] * math.cos(alpha_trim),
-                          0.0])
+        rhos[i] = _frozen(h, p, atm, q, table)
+        g_u, g_w, g_ry = v_guess[i] * math.sin(alpha_trim), v_guess[i] * math.cos(alpha_trim), 0.0
         if have_prev:
             # scale the previous trim to this density: V ~ rho^-1/2 at steady descent
             r = v_guess[i] / max(math.sqrt(prev[0] ** 2 + prev[1] ** 2), 1e-9)
-            guess = np.array([prev[0] * r, prev[1] * r, prev[2]])
-        x, conv, _ = _trim(h, q, table, aero, guess, y, dy, aux)
+            g_u, g_w, g_ry = prev[0] * r, prev[1] * r, prev[2]
+        conv, _ = _trim(h, q, table, aero, g_u, g_w, g_ry, y, dy, aux, x, f0, full, xp, f1, f2,
+                        jac, rhs_v, dx)
         if not conv:
-            guess = np.array([v_guess[i] * math.sin(alpha_trim),
-                              v_guess[i] * math.cos(alpha_trim), 0.0])
-            x, conv, _ = _trim(h, q, table, aero, guess, y, dy, aux)
+            conv, _ = _trim(h, q, table, aero, v_guess[i] * math.sin(alpha_trim),
+                            v_guess[i] * math.cos(alpha_trim), 0.0, y, dy, aux, x, f0, full, xp,
+                            f1, f2, jac, rhs_v, dx)
         if not conv:
             continue
         ok[i] = True

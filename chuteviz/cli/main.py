@@ -40,9 +40,8 @@ SUMMARY_RATE_HZ = 20.0
 def cmd_simulate(args) -> int:
     from pathlib import Path
 
-    from chuteviz.simulation import simulate
-
     from chuteviz.cli import args as cli_args
+    from chuteviz.simulation import simulate
 
     case = load_case(args.case, overrides=args.set, equations=args.equations)
     sinks = []

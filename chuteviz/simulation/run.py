@@ -23,7 +23,6 @@ from chuteviz.physics.outputs import OUTPUT_NAMES
 from chuteviz.simulation.packing import (
     TURBULENCE_PATH_FACTOR,
     PackedCase,
-    atmosphere_for,
     drag_area_m2,
     gravity_for,
     pack,
@@ -148,6 +147,24 @@ class _Integration:
                            wall_s, compile_s, s.rtol, s.atol, s.max_step_s)
 
 
+class _KeepAll:
+    """A run that keeps every sample: the output array grows in blocks."""
+
+    def after_segment(self, run: "_Integration", status: int, final: bool, last):
+        if status == dyn.S_BUFFER_FULL:
+            run.continue_in_new_block(keep=True)
+        return last
+
+    def after_error(self, run: "_Integration") -> None:
+        pass
+
+    def has_samples(self, run: "_Integration") -> bool:
+        return bool(run.n_done + run.n_out)
+
+    def trajectory(self, run, last, case, termination, stats, info) -> Trajectory:
+        return _trajectory(run.columns(), case, termination, stats, info)
+
+
 class _Retained:
     """Every ``every``-th sample of a streamed run (by its index from release) and the last
     one, copied out of the reused output array after each segment."""
@@ -168,6 +185,24 @@ class _Retained:
             self.parts.append(block[:, idx])
             self.last_kept = self.seen + int(idx[-1])
         self.seen += n
+
+    def after_segment(self, run: "_Integration", status: int, final: bool, last):
+        """Keep this segment's share and reuse the array; returns ``last`` as a copy."""
+        self.add(run.out[:, :run.n_out], final=final)
+        last = last.copy() if last is not None else None
+        run.continue_in_new_block(keep=False)
+        return last
+
+    def after_error(self, run: "_Integration") -> None:
+        if run.n_out:  # the samples of the failing segment
+            self.add(run.out[:, :run.n_out], final=True)
+
+    def has_samples(self, run: "_Integration") -> bool:
+        return bool(self.seen)
+
+    def trajectory(self, run, last, case, termination, stats, info) -> Trajectory:
+        return _trajectory(self.finish(last), case, termination, stats, info,
+                           {"decimated_every": self.every, "samples_streamed": self.seen})
 
     def finish(self, last: np.ndarray | None) -> np.ndarray:
         """All samples kept, with ``last`` (the run's final sample) appended if the last
@@ -276,6 +311,21 @@ def check_output_memory(case: Case, available_bytes: float | None = None, *,
     return need
 
 
+def _hand_out(run: _Integration, n: int, sinks: Sequence[Sink],
+              progress: Callable[[float, float], None] | None) -> np.ndarray:
+    """The segment's ``n`` new samples to the sinks and the progress callback; returns the
+    last sample (a view)."""
+    if sinks:
+        block = run.block(run.n_out, run.n_out + n)
+        for sink in sinks:
+            sink.write(block)
+    run.n_out += n
+    last = run.out[:, run.n_out - 1]
+    if progress is not None:
+        progress(float(last[0]), float(last[_ALTITUDE]))
+    return last
+
+
 def simulate(case: Case, sinks: Sequence[Sink] = (), *,
              progress: Callable[[float, float], None] | None = None,
              segment_s: float | None = None, retain_hz: float | None = None) -> Trajectory:
@@ -321,11 +371,11 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
     info = _run_info(case, packed)
     if every > 1:  # one segment's samples, reused
         capacity = seg * s.output_rate_hz + s.max_step_s * s.output_rate_hz + 8
-        retained = _Retained(every)
+        keep = _Retained(every)
     else:
         capacity = (_CAPACITY_SLACK * descent_s * s.output_rate_hz
                     + s.max_step_s * s.output_rate_hz + 8)
-        retained = None
+        keep = _KeepAll()
     for sink in sinks:
         sink.open(case, info)
     room = s.max_step_s * s.output_rate_hz + 3 + 64  # what one step may write, and more
@@ -337,40 +387,19 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
         while termination is None:
             n, status = run.advance(min(run.t + seg, s.max_time_s))
             if n:
-                if sinks:
-                    block = run.block(run.n_out, run.n_out + n)
-                    for sink in sinks:
-                        sink.write(block)
-                run.n_out += n
-                last = run.out[:, run.n_out - 1]
-                if progress is not None:
-                    progress(float(last[0]), float(last[_ALTITUDE]))
+                last = _hand_out(run, n, sinks, progress)
             termination = _termination(run, status)
-            if retained is not None:
-                retained.add(run.out[:, :run.n_out], final=termination is not None)
-                last = last.copy() if last is not None else None
-                run.continue_in_new_block(keep=False)
-            elif status == dyn.S_BUFFER_FULL:
-                run.continue_in_new_block(keep=True)
+            last = keep.after_segment(run, status, termination is not None, last)
     except BaseException as e:
         error = str(e) or type(e).__name__
-        partial = None
-        if retained is not None and run.n_out:  # the samples of the failing segment
-            retained.add(run.out[:, :run.n_out], final=True)
-        if retained is not None and retained.seen:
-            partial = _trajectory(retained.finish(last), case, "error", None, info,
-                                  {"decimated_every": every, "samples_streamed": retained.seen})
-        elif retained is None and run.n_done + run.n_out:
-            partial = _trajectory(run.columns(), case, "error", None, info)
+        keep.after_error(run)
+        partial = (keep.trajectory(run, last, case, "error", None, info)
+                   if keep.has_samples(run) else None)
         for sink in sinks:
             sink.close(partial, error)
         raise
     stats = run.solver_stats(time.perf_counter() - wall0, compile_s)
-    if retained is not None:
-        traj = _trajectory(retained.finish(last), case, termination, stats, info,
-                           {"decimated_every": every, "samples_streamed": retained.seen})
-    else:
-        traj = _trajectory(run.columns(), case, termination, stats, info)
+    traj = keep.trajectory(run, last, case, termination, stats, info)
     for sink in sinks:
         sink.close(traj, None)
     return traj
