@@ -11,14 +11,16 @@ Monte Carlo.
   an empty folder and includes process start-up and the numba cache load in every worker.
   Reported: cases per second, parallel efficiency = rate(2) / (2 rate(1)) (target >= 80 %), and
   the per-case overhead = (wall x workers - sum of the cases' own times) / cases.
-* The 1000-case Monte Carlo (examples/sweeps/monte-carlo.toml) on 2 local workers, end to end
-  including the results table, summary and figures (target < 5 min on 2 cores).
+* The 1000-case Monte Carlo (examples/sweeps/monte-carlo.toml) as ``chuteviz sweep --workers 2``
+  in a new process: end to end (start-up, results table, summary and figures included) and
+  its case phase as the CLI reports it (issue 15's target: <= 8 s).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import tempfile
 import time
@@ -104,15 +106,30 @@ def main() -> None:
         if "Dask LocalCluster, 2 workers" in results:
             wd = results["Dask LocalCluster, 2 workers"]
             print(f"Dask / local pool wall time: {wd[0] / results['2 workers'][0]:.2f}")
+        ok = eff >= 0.8
         if not args.no_monte_carlo:
-            spec = load_sweep(MC)
+            import subprocess
+            import sys
+
             t0 = time.perf_counter()
-            res = run_sweep(spec, tmp / "mc-1000", workers=2, progress=False)
-            wall = time.perf_counter() - t0
-            print(f"\n1000-case Monte Carlo on 2 workers, end to end: {wall:.1f} s "
-                  f"({len(res.failed)} failed; target < 300 s): "
-                  f"{'PASS' if wall < 300 else 'FAIL'}")
+            out = subprocess.run([sys.executable, "-m", "chuteviz", "sweep", str(MC), "-o",
+                                  str(tmp / "mc-1000"), "--workers", "2"], check=True,
+                                 capture_output=True, text=True).stdout
+            cli = time.perf_counter() - t0
+            rows = [json.loads(line) for line in
+                    (tmp / "mc-1000" / "cases.jsonl").read_text().splitlines()]
+            failed = sum(r["status"] != "ok" for r in rows)
+            found = re.search(r"run now in ([0-9.]+) s", out)  # the CLI's own case-phase time
+            cases_wall = float(found.group(1)) if found else float("nan")
+            print(f"\n1000-case Monte Carlo, chuteviz sweep --workers 2 (a new process): "
+                  f"{cli:.1f} s end to end ({failed} failed), of which the cases "
+                  f"{cases_wall:.1f} s (output.metrics_rate_hz = 5 Hz), the rest start-up, "
+                  "results table, summary and figures")
+            good = cases_wall <= 8.0
+            ok &= good
+            print(f"1000-case Monte Carlo cases <= 8 s (issue 15): {'PASS' if good else 'FAIL'}")
         print(f"2-worker efficiency target: {'PASS' if eff >= 0.8 else 'FAIL'}")
+        raise SystemExit(0 if ok else 1)
 
 
 if __name__ == "__main__":
