@@ -223,7 +223,7 @@ def main() -> None:
     ok = reference / product >= 30.0
     print(f"{'PASS' if ok else 'FAIL'} (target: >= 30x the solve_ivp reference)")
     if not args.no_scaling:
-        ok &= scaling_table(max(3, args.repeat // 3))
+        ok &= scaling_table(max(5, args.repeat // 2))
     raise SystemExit(0 if ok else 1)
 
 

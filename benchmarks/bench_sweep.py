@@ -56,7 +56,7 @@ def sweep_file(tmp: Path, n: int) -> Path:
 def timed(spec, out: Path, **kw) -> tuple[float, float, int]:
     """(wall time of the run phase: pool start-up to last case, sum of per-case times, cases).
     Writing the table, summary and figures comes after and is timed separately."""
-    res = run_sweep(spec, out, progress=False, **kw)
+    res = run_sweep(spec, out, **kw)
     wall = res.wall_time_s
     rows = [json.loads(line) for line in (out / "cases.jsonl").read_text().splitlines()]
     return wall, sum(r["elapsed_s"] for r in rows), res.ran
