@@ -187,10 +187,14 @@ def main() -> int:
     rows = {k: [] for k in ("sim", "sim_o", "sim_o10", "writer", "floor", "read", "lib_w",
                             "lib_r")}
 
+    inside = []  # the writer's own encode + compress + write time during simulate -o
+
     def streamed(chunk_s):
         def run():
-            chuteviz.simulate(case, sinks=[telemetry.McapWriter(path, overwrite=True)],
-                              segment_s=chunk_s, retain_hz=20.0)
+            w = telemetry.McapWriter(path, overwrite=True)
+            chuteviz.simulate(case, sinks=[w], segment_s=chunk_s, retain_hz=20.0)
+            if chunk_s == 1.0:
+                inside.append(w.encode_seconds + w.write_seconds)
         return run
 
     for _ in range(args.repeat):  # one round: every measurement back to back
@@ -203,6 +207,7 @@ def main() -> int:
         w, r = mcap_library(msgs, tmp / "library.mcap")
         rows["lib_w"].append(w)
         rows["lib_r"].append(r)
+    rows["inside"] = inside
     m = {k: statistics.median(v) for k, v in rows.items()}
     size = path.stat().st_size
     base_time, base_count = straightforward(traj, tmp / "straightforward.mcap")
@@ -217,10 +222,13 @@ def main() -> int:
     print(f"simulate, no sink                    {ms('sim')}")
     print(f"simulate -o (1 s chunks)             {ms('sim_o')}   "
           f"({(m['sim_o'] - m['sim']) * 1e3:.1f} ms more than the simulation)")
+    print(f"  of which the writer's own encode + compress + write {ms('inside')}   "
+          f"({m['inside'] / m['floor']:.2f}x the floor)")
     print(f"simulate -o --chunk-s 10             {ms('sim_o10')}   "
           f"({(m['sim_o10'] - m['sim']) / (m['sim_o'] - m['sim']) - 1:+.0%} writing time)")
     print(f"writer alone (write_mcap)            {ms('writer')}   "
-          f"{n_msgs / m['writer'] / 1e6:.2f} M msg/s")
+          f"{n_msgs / m['writer'] / 1e6:.2f} M msg/s (with gathering the columns, the "
+          "metadata and the summary)")
     print(f"floor: LZ4 + CRC-32 of the records   {ms('floor')}")
     print(f"read_mcap                            {ms('read')}")
     print(f"mcap library Writer, same records    {ms('lib_w')}   "

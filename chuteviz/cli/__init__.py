@@ -7,14 +7,16 @@ from typing import Sequence
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The ``chuteviz`` command. Everything it needs is imported here, inside the handler of
-    Ctrl-C, so that an interrupt while the libraries load exits quietly (130) too."""
+    """The ``chuteviz`` command. Everything it needs is imported, and its parser built,
+    inside the handler of Ctrl-C, so that an interrupt while the libraries load or the flags
+    are parsed exits quietly (130) too."""
     try:
         from chuteviz.cli.main import main as _main
+
+        return _main(argv)
     except KeyboardInterrupt:
         print("chuteviz: interrupted", file=sys.stderr)
         return 130
-    return _main(argv)
 
 
 def __getattr__(name: str):

@@ -744,10 +744,10 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
     t = k dt_out for k = k_out, k_out + 1, ...; the i-th sample of this call is
     ``out[:, out0 + i]``, one row per name in ``OUTPUT_NAMES``. ``work`` is scratch memory
     from :func:`work_array` (nothing is allocated here, so the compiled loop needs no reference
-    counting). ``y``, ``f0`` (the derivative
-    at ``y``, valid unless ``fresh``) and ``gust_t0`` are updated in place. Every accepted
-    state is checked against the atmosphere and wind ranges; on leaving them ``diag`` holds
-    the code and the offending altitude.
+    counting). ``y``, ``f0`` (the derivative at ``y``, valid unless ``fresh``) and
+    ``gust_t0`` are updated in place. Every accepted state is checked against the
+    atmosphere and wind ranges; on leaving them ``diag`` holds the code and the offending
+    altitude.
 
     Returns
     -------
