@@ -272,8 +272,7 @@ class McapWriter:
             self._idx = np.empty(2 * len(ids) * each, dtype=np.uint8)
         nidx = _wire.message_indexes(index, n, ids, self._idx)
         offset = self._pos
-        for piece in (head, compressed, self._idx[:nidx]):  # no joined copy of the chunk
-            self._write(piece)
+        self._write(head + compressed + self._idx[:nidx].tobytes())
         self._file.flush()
         self._chunk_indexes.append((start, end, offset, len(head) + len(compressed), each, nidx,
                                     len(compressed), len(records)))
