@@ -313,7 +313,10 @@ def test_serial_sweep_writes_every_output(serial_run):
 
 
 @pytest.mark.slow
-def test_two_workers_and_dask_give_identical_tables(serial_run, tmp_path):
+def test_two_workers_and_dask_give_identical_tables(serial_run, tmp_path, monkeypatch):
+    """Also with Dask tasks of 3 cases (a sweep this small gets 1; large ones up to 16)."""
+    from chuteviz.studies import run as sweep_run
+
     spec, _, tmp = serial_run
     reference = _table(tmp / "out")
     run_sweep(spec, tmp_path / "two", workers=2)
@@ -322,7 +325,10 @@ def test_two_workers_and_dask_give_identical_tables(serial_run, tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         run_sweep(spec, tmp_path / "dask", dask=cluster.scheduler_address)
-    assert _table(tmp_path / "dask") == reference
+        assert _table(tmp_path / "dask") == reference
+        monkeypatch.setattr(sweep_run, "dask_batch_size", lambda n: 3)
+        run_sweep(spec, tmp_path / "dask-batched", dask=cluster.scheduler_address)
+        assert _table(tmp_path / "dask-batched") == reference
 
 
 @pytest.mark.slow

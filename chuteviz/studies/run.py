@@ -239,6 +239,18 @@ def _local(jobs: list[Job], workers: int) -> Iterable[dict]:
                 yield _isolated(job)
 
 
+def run_cases(jobs: list[Job]) -> list[dict]:
+    """Several cases in one task: a Dask task costs milliseconds of scheduling and transfer,
+    about as much as a case at the sweeps' 5 Hz."""
+    return [run_case(j) for j in jobs]
+
+
+def dask_batch_size(n_jobs: int) -> int:
+    """Cases per Dask task: up to 16, so that a sweep has at least 64 tasks to spread (and an
+    interruption abandons at most one batch per worker)."""
+    return max(1, min(16, n_jobs // 64))
+
+
 def _dask(jobs: list[Job], address: str) -> Iterable[dict]:
     try:
         from dask.distributed import Client, as_completed
@@ -250,15 +262,17 @@ def _dask(jobs: list[Job], address: str) -> Iterable[dict]:
     except OSError as e:
         raise ChutevizError(f"Dask scheduler {address}: cannot reach it ({e})") from None
     futures = []
+    size = dask_batch_size(len(jobs))
+    batches = [jobs[i:i + size] for i in range(0, len(jobs), size)]
     try:
-        futures = client.map(run_case, jobs, pure=False)
+        futures = client.map(run_cases, batches, pure=False)
         for f in as_completed(futures):
             try:
-                row = f.result()
+                rows = f.result()
             except Exception as e:  # run_case records its own failures: this is the system
-                raise ChutevizError(_dask_failure(client, address, e,
-                                                  jobs[futures.index(f)].task.index)) from None
-            yield row
+                first = batches[futures.index(f)][0].task.index
+                raise ChutevizError(_dask_failure(client, address, e, first)) from None
+            yield from rows
     finally:
         try:
             client.cancel(futures)
