@@ -169,15 +169,6 @@ def _jacobian_columns(x, cols, h, q, table, aero, rel, y, dy, aux, xp, f1, f2, j
 _ALL_COLUMNS = np.arange(7)
 
 
-@njit(cache=True, error_model="numpy")
-def _jacobian(x, h, q, table, aero, rel, y, dy, aux):
-    """Central-difference Jacobian of the reduced RHS (7 x 7)."""
-    jac = np.zeros((7, 7))
-    _jacobian_columns(x, _ALL_COLUMNS, h, q, table, aero, rel, y, dy, aux, np.empty(7),
-                      np.empty(7), np.empty(7), jac)
-    return jac
-
-
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _solve3(a, b, x):
     """x = -a^-1 b for 3 x 3 ``a`` by Gaussian elimination with partial pivoting (``a`` and
@@ -274,17 +265,17 @@ def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess, with_error=T
         i = order[k]
         h = altitudes[i]
         rhos[i] = _frozen(h, p, atm, q, table)
-        g_u, g_w, g_ry = v_guess[i] * math.sin(alpha_trim), v_guess[i] * math.cos(alpha_trim), 0.0
+        # from the previous trim scaled to this density (V ~ rho^-1/2 at steady descent),
+        # else, or if that fails, from the analytic steady descent at the trim angle
+        fresh_u, fresh_w = v_guess[i] * math.sin(alpha_trim), v_guess[i] * math.cos(alpha_trim)
+        conv = False
         if have_prev:
-            # scale the previous trim to this density: V ~ rho^-1/2 at steady descent
             r = v_guess[i] / max(math.sqrt(prev[0] ** 2 + prev[1] ** 2), 1e-9)
-            g_u, g_w, g_ry = prev[0] * r, prev[1] * r, prev[2]
-        conv, _ = _trim(h, q, table, aero, g_u, g_w, g_ry, y, dy, aux, x, f0, full, xp, f1, f2,
-                        jac, rhs_v, dx)
+            conv, _ = _trim(h, q, table, aero, prev[0] * r, prev[1] * r, prev[2], y, dy, aux, x,
+                            f0, full, xp, f1, f2, jac, rhs_v, dx)
         if not conv:
-            conv, _ = _trim(h, q, table, aero, v_guess[i] * math.sin(alpha_trim),
-                            v_guess[i] * math.cos(alpha_trim), 0.0, y, dy, aux, x, f0, full, xp,
-                            f1, f2, jac, rhs_v, dx)
+            conv, _ = _trim(h, q, table, aero, fresh_u, fresh_w, 0.0, y, dy, aux, x, f0, full,
+                            xp, f1, f2, jac, rhs_v, dx)
         if not conv:
             continue
         ok[i] = True
@@ -378,22 +369,12 @@ def _speed_guess(case: Case, packed: PackedCase, altitudes_m, alpha_t) -> np.nda
     if not ct > 0:
         raise StabilityError(f"canopy.aero: C_T = {ct:g} at the trim angle "
                              f"{math.degrees(alpha_t):.1f} deg; no steady descent exists")
-    rho = _density_at(packed, altitudes_m)
+    rho = dyn.densities(np.atleast_1d(np.asarray(altitudes_m, dtype=float)), packed.params,
+                        packed.atm)
     return shedding.steady_descent_velocity(rho, case.system_mass_kg,
                                             drag_area_m2(case, ct), gravity_for(case))
 
 
-def _density_at(packed, altitudes_m) -> np.ndarray:
-    """Density [kg/m^3] at altitudes above ground: the kernel's table lookup
-    (dynamics._cell and _density, the same operations), vectorised."""
-    p, atm = packed.params, packed.atm
-    n = atm.shape[0]
-    x = (np.asarray(altitudes_m, dtype=float) + p[dyn.P_ELEV] - p[dyn.P_ATM_H0]) \
-        / p[dyn.P_ATM_DH]
-    x = np.minimum(np.maximum(x, 0.0), n - 1.0)
-    i = np.minimum(x.astype(np.int64), n - 2)
-    f = x - i
-    return (1.0 - f) * atm[i, 0] + f * atm[i + 1, 0]
 
 
 @dataclass(frozen=True)
@@ -461,7 +442,7 @@ def _growth_at(packed, alpha_t: float, v_guess_fn, h: float, tol: float) -> floa
     """Largest real part of the eigenvalues at one altitude (NaN if no trim)."""
     hh = np.array([h])
     trims, jacs, _, _, _, ok = linearise_profile(packed.params, packed.atm, packed.aero, hh,
-                                                 alpha_t, v_guess_fn(hh))
+                                                 alpha_t, v_guess_fn(hh), False)
     return float(damping_profile(jacs, ok, tol)[1][0])
 
 
@@ -576,15 +557,34 @@ def altitude_grid(case: Case, altitudes_m: Altitudes = None) -> np.ndarray:
     return h
 
 
-def _linearised(case: Case, altitudes_m: Altitudes, trim: int, with_error: bool):
-    """Trim and linearise at each altitude; raises if a trim fails anywhere."""
-    h = altitude_grid(case, altitudes_m)
+def _linearise(case: Case, h: np.ndarray, trim: int, with_error: bool):
+    """Trim and linearise at the altitudes ``h``: (packed case, trim candidates, alpha_t,
+    statically stable, then linearise_profile's trims, Jacobians, errors, density, aux and
+    converged)."""
     packed = pack(case)  # the compiled core passes no wind and zeroes the shedding force
     cands = _trim_candidates(case)
     alpha_t, stable = cands[min(trim, len(cands) - 1)]
     v0 = _speed_guess(case, packed, h, alpha_t)
-    trims, jacs, errs, rho, aux, ok = linearise_profile(packed.params, packed.atm, packed.aero,
-                                                        h, alpha_t, v0, with_error)
+    return (packed, cands, alpha_t, stable) + linearise_profile(
+        packed.params, packed.atm, packed.aero, h, alpha_t, v0, with_error)
+
+
+def _damping(case: Case, packed: PackedCase, alpha_t: float, h: np.ndarray, jacs, ok,
+             tol: float, resolution_m: float = 1.0):
+    """Least damping ratio and largest real part at each altitude, and the crossing altitude
+    refined to ``resolution_m``."""
+    zeta, sigma = damping_profile(jacs, ok, tol)
+    cross = refine_crossing(packed, alpha_t, lambda hh: _speed_guess(case, packed, hh, alpha_t),
+                            h, sigma, tol, resolution_m)
+    return zeta, sigma, cross
+
+
+def _linearised(case: Case, altitudes_m: Altitudes, trim: int, with_error: bool):
+    """:func:`_linearise` on the checked altitude grid, with ``h`` first; raises if a trim
+    fails anywhere."""
+    h = altitude_grid(case, altitudes_m)
+    packed, cands, alpha_t, stable, trims, jacs, errs, rho, aux, ok = _linearise(
+        case, h, trim, with_error)
     if not ok.any():
         raise StabilityError(f"{case.name}: no steady-descent trim found at alpha_t = "
                              f"{math.degrees(alpha_t):.1f} deg at any altitude (Newton did not "
@@ -616,11 +616,7 @@ def least_damping(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -
         As :func:`modes`.
     """
     h, packed, _, alpha_t, _, _, jacs, _, _, _, ok = _linearised(case, altitudes_m, trim, False)
-    tol = _neutral_tol(case)
-    zeta, sigma = damping_profile(jacs, ok, tol)
-    cross = refine_crossing(packed, alpha_t, lambda hh: _speed_guess(case, packed, hh, alpha_t),
-                            h, sigma, tol)
-    return DampingProfile(h, zeta, sigma, cross)
+    return DampingProfile(h, *_damping(case, packed, alpha_t, h, jacs, ok, _neutral_tol(case)))
 
 
 def modes(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -> ModeProfile:
@@ -641,7 +637,7 @@ def modes(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -> ModePr
     h, packed, cands, alpha_t, stable, trims, jacs, errs, rho, aux, ok = _linearised(
         case, altitudes_m, trim, True)
     tol = _neutral_tol(case)
-    zeta, sigma = damping_profile(jacs, ok, tol)
+    zeta, sigma, cross = _damping(case, packed, alpha_t, h, jacs, ok, tol)
     per = {k: np.full((len(h), 2), np.nan + 0j) for k in MODE_KEYS}
     for i in range(len(h)):
         named = _classify(jacs[i], trims[i], tol)
@@ -660,8 +656,6 @@ def modes(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -> ModePr
     m_app = aux[:, dyn.A_MAPP]
     lc, lp = aux[:, dyn.A_LC], aux[:, dyn.A_LP]
     others = tuple((round(math.degrees(a), 2), s) for j, (a, s) in enumerate(cands) if j != trim)
-    cross = refine_crossing(packed, alpha_t, lambda hh: _speed_guess(case, packed, hh, alpha_t),
-                            h, sigma, tol)
     return ModeProfile(case, h, math.degrees(alpha_t), stable, trims, jacs, errs, rho, m_app,
                        lc / (lc + lp), MappingProxyType(mode_objs), zeta, sigma, others, cross)
 
@@ -704,15 +698,8 @@ def _map_cell(args):
     c = case
     for key, value in overrides.items():
         c = replace_value(c, key, value)
-    packed = pack(c)
-    cands = _trim_candidates(c)
-    alpha_t = cands[0][0]
-    v0 = _speed_guess(c, packed, h, alpha_t)
-    trims, jacs, errs, rho, aux, ok = linearise_profile(packed.params, packed.atm, packed.aero,
-                                                        h, alpha_t, v0, False)
-    zeta, sigma = damping_profile(jacs, ok, tol)
-    cross = refine_crossing(packed, alpha_t, lambda hh: _speed_guess(c, packed, hh, alpha_t),
-                            h, sigma, tol, resolution_m=10.0)
+    packed, _, alpha_t, _, _, jacs, _, _, _, ok = _linearise(c, h, 0, False)
+    zeta, sigma, cross = _damping(c, packed, alpha_t, h, jacs, ok, tol, resolution_m=10.0)
     return zeta, sigma, cross, bool(ok.all())
 
 

@@ -44,6 +44,7 @@ def cmd_simulate(args) -> int:
     from chuteviz.simulation import simulate
 
     case = load_case(args.case, overrides=args.set, equations=args.equations)
+    cli_args.finite(str(args.chunk_s), "--chunk-s", low=1e-3)
     sinks = []
     if args.connect:
         cli_args.viewer_url(args.connect)
@@ -65,7 +66,6 @@ def cmd_simulate(args) -> int:
                                 compression=args.compression, attachments=extra))
     compile_kernels()
     # a log holds every sample; memory holds 20 Hz of them, for the summary (docs/telemetry.md)
-    cli_args.finite(str(args.chunk_s), "--chunk-s", low=1e-3)
     traj = simulate(case, sinks=sinks, retain_hz=SUMMARY_RATE_HZ if args.output else None,
                     segment_s=args.chunk_s if sinks else None)
     print(format_summary(traj))

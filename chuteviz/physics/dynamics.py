@@ -150,6 +150,16 @@ def _density(h, p, atm):
     return (1.0 - f) * atm[i, 0] + f * atm[i + 1, 0]
 
 
+@njit(cache=True, error_model="numpy")
+def densities(h, p, atm):
+    """Density [kg/m^3] at each altitude of the array h [m] above ground: the integrator's
+    own lookup, for the Python side (descent-time estimates, trim guesses)."""
+    out = np.empty(h.shape[0])
+    for k in range(h.shape[0]):
+        out[k] = _density(h[k], p, atm)
+    return out
+
+
 @njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _atm(h, p, atm):
     """Density, speed of sound, viscosity and temperature at altitude h [m] above ground."""

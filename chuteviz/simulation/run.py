@@ -271,10 +271,8 @@ def expected_descent_s(case: Case, packed: PackedCase | None = None) -> float:
     ``solver.max_time_s``. The density comes from the packed atmosphere table (the one the
     integrator reads), so the estimate costs no atmosphere evaluation."""
     packed = pack(case) if packed is None else packed
-    kp = packed.params
     h = np.linspace(0.0, case.initial.altitude_m, 200)
-    grid = kp[dyn.P_ATM_H0] + kp[dyn.P_ATM_DH] * np.arange(len(packed.atm))
-    rho = np.interp(h + case.ground_elevation_m, grid, packed.atm[:, 0])
+    rho = dyn.densities(h, packed.params, packed.atm)
     v = shedding.steady_descent_velocity(rho, case.system_mass_kg, drag_area_m2(case),
                                          gravity_for(case))
     return float(min(np.trapezoid(1.0 / v, h), case.solver.max_time_s))
@@ -369,17 +367,13 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
     compile_s = ensure_compiled()
     seg = segment_s if segment_s is not None else (1.0 if sinks else s.max_time_s)
     info = _run_info(case, packed)
-    if every > 1:  # one segment's samples, reused
-        capacity = seg * s.output_rate_hz + s.max_step_s * s.output_rate_hz + 8
-        keep = _Retained(every)
-    else:
-        capacity = (_CAPACITY_SLACK * descent_s * s.output_rate_hz
-                    + s.max_step_s * s.output_rate_hz + 8)
-        keep = _KeepAll()
+    keep = _Retained(every) if every > 1 else _KeepAll()
+    # samples: one segment's (reused) or the whole descent's, plus what one step may write
+    span_s = seg if every > 1 else min(_CAPACITY_SLACK * descent_s, s.max_time_s)
+    room = s.max_step_s * s.output_rate_hz + 3 + 64
     for sink in sinks:
         sink.open(case, info)
-    room = s.max_step_s * s.output_rate_hz + 3 + 64  # what one step may write, and more
-    run = _Integration(packed, max(min(capacity, s.max_time_s * s.output_rate_hz + 8), room))
+    run = _Integration(packed, span_s * s.output_rate_hz + room)
     termination = None
     wall0 = time.perf_counter()
     last = None

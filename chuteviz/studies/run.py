@@ -20,7 +20,7 @@ from typing import Any, Callable, Iterable
 from chuteviz.errors import ChutevizError, OutputExistsError
 from chuteviz.outputs import claim_folder
 from chuteviz.studies.case_metrics import MetricSettings, case_metrics
-from chuteviz.studies.spec import CaseTask, SweepSpec
+from chuteviz.studies.spec import METRICS_RATE_HZ, CaseTask, SweepSpec
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class Job:
     mcap_path: str | None
     mcap_rate_hz: float
     sweep_name: str = "sweep"
-    metrics_rate_hz: float = 5.0
+    metrics_rate_hz: float = METRICS_RATE_HZ
 
 
 def case_output_rate_hz(case_rate_hz: float, job: Job) -> float:

@@ -60,6 +60,12 @@ class CaseTask:
     seed: int
 
 
+#: Default output rate of a sweep's cases [Hz]: their metrics come from these samples. The
+#: integration does not depend on it; docs/sweeps.md gives the metrics' measured differences
+#: from 20 Hz (tests/test_sweeps.py checks them).
+METRICS_RATE_HZ = 5.0
+
+
 @dataclass(frozen=True)
 class SweepSpec:
     name: str
@@ -75,7 +81,7 @@ class SweepSpec:
     save_mcap: bool
     mcap_rate_hz: float
     source_text: str = field(repr=False, default="")
-    metrics_rate_hz: float = 5.0  # the cases' output rate (METRICS_RATE_HZ)
+    metrics_rate_hz: float = METRICS_RATE_HZ  # the cases' output rate
 
     @property
     def swept(self) -> dict[str, list]:
@@ -216,12 +222,6 @@ def _monte_carlo(r: _Reader, data: dict) -> tuple[int, tuple[Dispersion, ...]]:
     if disp_data and n == 0:
         r.fail("monte_carlo.n", "dispersions need a number of draws n > 0")
     return n, tuple(_dispersion(r, k, d) for k, d in disp_data.items())
-
-
-#: Default output rate of a sweep's cases [Hz]: their metrics come from these samples. The
-#: integration does not depend on it; docs/sweeps.md gives the metrics' measured differences
-#: from 20 Hz (tests/test_sweeps.py checks them).
-METRICS_RATE_HZ = 5.0
 
 
 def _output(r: _Reader, data: dict) -> tuple[bool, float, float]:
