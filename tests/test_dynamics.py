@@ -408,6 +408,28 @@ def test_a_streamed_run_keeps_what_a_run_at_the_retained_rate_gives():
         kept.summary().header
 
 
+def test_a_streamed_run_without_sinks_reuses_one_segment_of_memory(monkeypatch):
+    """``retain_hz`` with no sink still streams: the output array holds one segment (1 s of
+    samples and one step's room), not the run; the trajectory is the same as with a sink.
+    (It once took the whole run as one segment: 1.1 GB at 1000 Hz.)"""
+    from chuteviz.simulation import run as run_mod
+
+    sizes = []
+    real = run_mod._Integration.__init__
+
+    def spy(self, packed, capacity):
+        real(self, packed, capacity)
+        sizes.append(self.out.shape[1])
+
+    monkeypatch.setattr(run_mod._Integration, "__init__", spy)
+    case = load_case("gust-25-cross", {"solver.output_rate_hz": 100.0})
+    alone = chuteviz.simulate(case, retain_hz=20.0)
+    assert sizes[-1] <= 100 * 1.0 + 100 * case.solver.max_step_s + 3 + 64
+    with_sink = chuteviz.simulate(case, sinks=[_Collect()], retain_hz=20.0)
+    for name in alone.names:
+        np.testing.assert_array_equal(alone[name], with_sink[name])
+
+
 def test_a_run_longer_than_its_estimate_continues_in_a_new_block(monkeypatch):
     """The output array is sized from the descent-time estimate; a run that outlasts it (here
     forced by a 1 % estimate) continues in further arrays, joined once: bit-identical."""

@@ -338,8 +338,8 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
     progress : callable, optional
         Called after each segment with ``(t_s, altitude_m)``.
     segment_s : float, optional
-        Simulated time per segment handed to the sinks [s]; default 1 s with sinks, else the
-        whole run. It does not change the result.
+        Simulated time per segment handed to the sinks [s]; default 1 s with sinks or with
+        ``retain_hz`` dropping samples, else the whole run. It does not change the result.
     retain_hz : float, optional
         Keep only every k-th sample in the returned trajectory (the largest k whose rate is
         still >= ``retain_hz``), and the last; sinks still receive every sample. The output
@@ -365,7 +365,10 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
     descent_s = expected_descent_s(case, packed)
     check_output_memory(case, retain_hz=retain_hz, packed=packed, descent_s=descent_s)
     compile_s = ensure_compiled()
-    seg = segment_s if segment_s is not None else (1.0 if sinks else s.max_time_s)
+    # 1 s segments when samples go anywhere but the result (sinks, or a streamed run whose
+    # array is reused per segment); else the whole run in one call
+    seg = segment_s if segment_s is not None else (
+        1.0 if sinks or every > 1 else s.max_time_s)
     info = _run_info(case, packed)
     keep = _Retained(every) if every > 1 else _KeepAll()
     # samples: one segment's (reused) or the whole descent's, plus what one step may write
