@@ -71,10 +71,13 @@ def main() -> int:
     g.add_argument("--save", type=Path, metavar="FILE.npz")
     g.add_argument("--compare", type=Path, metavar="FILE.npz")
     args = ap.parse_args()
+    if args.save and args.save.exists():  # both checked before the seven runs
+        raise SystemExit(f"{args.save} exists; remove it or choose another name")
+    if args.compare and not args.compare.is_file():
+        raise SystemExit(f"{args.compare}: no such recording; make one with --save on the "
+                         "code to compare against")
     new = record()
     if args.save:
-        if args.save.exists():
-            raise SystemExit(f"{args.save} exists; remove it or choose another name")
         np.savez(args.save, **new)
         print(f"wrote {args.save} ({len(RUNS)} runs x {len(OUTPUT_NAMES)} columns)")
         return 0
