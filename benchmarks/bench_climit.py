@@ -13,14 +13,23 @@ process chuteviz runs, median of ``--repeat`` runs each:
 * the full run: the default case (20 Hz, every output column); target <= 2x the C time.
 
 Times are whole ``chuteviz.simulate`` calls (packing the case, integrating, building the
-result), the best of 3 per round; each round runs C then chuteviz back to back, and the
+result), the best of 5 per round (as C's); each round runs C then chuteviz back to back, and the
 ratios are medians over ``--repeat`` rounds, so that the machine's noise hits both alike.
 Beside the full run, the floor it cannot go under beyond the C time: writing its 54 output
 columns into fresh memory, measured in the same round.
 
 chuteviz's case is its own pitch-10 (tabulated DGB coefficients, its apparent-mass model), so
 the step and RHS counts are printed beside the times: the ratio of times per RHS call is the
-fair one when the counts differ. Prints PASS or FAIL for each target.
+fair one when the counts differ.
+
+The reference integrates a smaller model than chuteviz does, so beside it the benchmark runs
+``climit_model.c`` (next to this file): chuteviz's own kernel translated line by line into C,
+every floating-point operation in the same order, built with the same ``gcc -O2``. It is given
+the packed case (parameters, atmosphere and canopy tables, initial state, solver settings),
+and the benchmark checks that its steps, impact time and every output sample equal
+chuteviz's to the bit before it quotes a ratio. Its time over the reference's is what the
+model's extra physics costs in C; chuteviz's time over its time is what the implementation
+costs. Prints PASS or FAIL for each target (the issue's two, and the same-model ones).
 """
 
 from __future__ import annotations
@@ -40,8 +49,11 @@ from chuteviz import simulation
 
 REPO = Path(__file__).resolve().parents[1]
 C_SOURCE = REPO.parent / "shared" / "reference" / "climit" / "descent.c"
+MODEL_SOURCE = Path(__file__).resolve().parent / "climit_model.c"
 TARGET_INTEGRATION = 1.3
 TARGET_FULL = 2.0
+#: chuteviz against the same model in C (climit_model.c): the implementation's own cost
+TARGET_SAME_MODEL = 1.1
 
 
 def c_runner(source: Path, workdir: Path):
@@ -60,7 +72,54 @@ def c_runner(source: Path, workdir: Path):
     return run
 
 
-def best_of(case, n: int = 3):
+def model_runner(source: Path, workdir: Path, case, traj, name: str):
+    """Compile ``climit_model.c``, write ``case`` packed for it (output room for ``traj``'s
+    samples), and return a function that runs it (best of 5 inside) and returns its figures,
+    and one that checks its outputs against ``traj`` (a line saying how they compare, and
+    whether they are the same to the bit)."""
+    from chuteviz.physics import dynamics as dyn
+    from chuteviz.physics.outputs import OUTPUT_NAMES
+    from chuteviz.simulation.packing import pack
+
+    exe = workdir / "climit_model"
+    if not exe.exists():
+        subprocess.run(["gcc", "-O2", "-ffp-contract=off", str(source), "-lm", "-o",
+                        str(exe)], check=True)
+    pk, s = pack(case), case.solver
+    path = workdir / f"{name}.bin"
+    with path.open("wb") as f:
+        np.array([dyn.NP, len(pk.atm), len(pk.aero), len(traj) + 64, 5], np.int64).tofile(f)
+        for a in (pk.params, pk.atm, pk.aero, pk.initial_state(),
+                  [min(0.01, s.max_step_s), s.max_time_s, 1.0 / s.output_rate_hz, s.rtol,
+                   s.atol, s.max_step_s]):
+            np.ascontiguousarray(a, dtype=np.float64).tofile(f)
+
+    def run(out: Path | None = None) -> dict:
+        cmd = [str(exe), str(path)] + ([str(out)] if out else [])
+        words = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.split()
+        return {k: float(v) for k, v in zip(words[::2], words[1::2])}
+
+    def compare() -> tuple[str, bool]:
+        out = workdir / f"{name}.out"
+        c = run(out)
+        cols = np.fromfile(out).reshape(len(OUTPUT_NAMES), -1)
+        ours = np.vstack([traj[n] for n in OUTPUT_NAMES])
+        st = traj.solver
+        same_run = (c["steps"] == st.steps and c["rhs_calls"] == st.rhs_evaluations
+                    and c["impact_t_s"] == traj.time_s[-1])
+        if cols.shape != ours.shape:
+            return f"{cols.shape[1]} samples against chuteviz's {ours.shape[1]}", False
+        differ = [n for n, a, b in zip(OUTPUT_NAMES, ours, cols)
+                  if not np.array_equal(a, b, equal_nan=True)]
+        same = same_run and not differ
+        what = (f"same steps, RHS calls, impact time and {ours.size} output values to the bit"
+                if same else f"steps/impact {'equal' if same_run else 'differ'}, "
+                f"{len(differ)} columns differ (first: {differ[:3]})")
+        return what, same
+    return run, compare
+
+
+def best_of(case, n: int = 5):
     """(best wall time [s] of ``n`` simulations, the last trajectory)."""
     best, traj = float("inf"), None
     for _ in range(n):
@@ -98,11 +157,18 @@ def main() -> int:
     rounds = []
     with tempfile.TemporaryDirectory() as d:
         run_c = c_runner(args.c_source, Path(d))
+        _, traj_i = best_of(matched, 1)
+        _, traj_f = best_of(full_case, 1)
+        model_i, check_i = model_runner(MODEL_SOURCE, Path(d), matched, traj_i, "matched")
+        model_f, check_f = model_runner(MODEL_SOURCE, Path(d), full_case, traj_f, "full")
         for _ in range(args.repeat):  # each round: C, then chuteviz, back to back
             c = run_c()
+            mi, mf = model_i(), model_f()
             ti, traj_i = best_of(matched)
             tf, traj_f = best_of(full_case)
-            rounds.append((c, ti, tf, output_floor_s(len(traj_f))))
+            rounds.append((c, ti, tf, output_floor_s(len(traj_f)), mi["best_wall_s"],
+                           mf["best_wall_s"]))
+        checks = (check_i(), check_f())
     c = rounds[-1][0]
     med = statistics.median
     c_s = med(r[0]["best_wall_s"] for r in rounds)
@@ -128,6 +194,17 @@ def main() -> int:
     print(f"  the full run's floor beyond C: writing its {len(traj_f)} x 54 outputs into fresh "
           f"memory, {floor * 1e3:.1f} ms ({floor / c_s:.1f}x the C time by itself); the full "
           f"run is {full_vs_floor:.2f}x (C + that floor)")
+    print("chuteviz's own model in C (climit_model.c, gcc -O2, best of 5 per round):")
+    for label, k, t_col, (what, same) in (("integration only (matched)", 4, 1, checks[0]),
+                                           ("full run, 20 Hz, all columns", 5, 2, checks[1])):
+        model = med(r[k] / r[0]["best_wall_s"] for r in rounds)
+        ours = med(r[t_col] / r[k] for r in rounds)
+        good = same and ours <= TARGET_SAME_MODEL
+        ok &= good
+        print(f"  {label:<30} {model * c_s * 1e3:8.2f} ms: {model:.2f}x the reference C "
+              f"(the model's extra physics); chuteviz {ours:.2f}x this C; target <= "
+              f"{TARGET_SAME_MODEL:g}x: {'PASS' if good else 'FAIL'}")
+        print(f"    check: {what}")
     print(f"medians of {args.repeat} paired rounds")
     return 0 if ok else 1
 
