@@ -543,3 +543,98 @@ def test_an_unchunked_log_from_another_writer_reads_back(tmp_path):
     back = telemetry.read_mcap(dst)
     for col in ("time_s", "altitude_m", "quat_x", "quat_w", "payload_east_m"):
         np.testing.assert_array_equal(back[col], traj[col], err_msg=col)
+
+
+def _read_by_both_paths(path, monkeypatch):
+    """read_mcap of ``path`` as read_log reads it (chunk by chunk where it can), then with
+    the chunk-by-chunk pass refused (every message gathered first): (streamed, gathered,
+    whether the first read was chunk by chunk)."""
+    from chuteviz.telemetry import reader as rd
+
+    streamed = telemetry.read_mcap(path)
+    took = rd.scan(path, decode=True).topics is not None
+    with monkeypatch.context() as m:
+        def refuse(self, *args):
+            raise rd._NotStreamable
+        m.setattr(rd._Streamed, "__init__", refuse)
+        gathered = telemetry.read_mcap(path)
+    return streamed, gathered, took
+
+
+def _assert_same_read(a, b):
+    assert a.names == b.names and len(a) == len(b)
+    for name in a.names:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    assert a.metadata == b.metadata and a.termination == b.termination
+
+
+@pytest.mark.parametrize("log", ["complete", "damaged chunk", "statistics undercount",
+                                 "chunks out of order", "foreign writer"])
+def test_reading_chunk_by_chunk_gives_what_gathering_gives(tmp_path, monkeypatch, run, log):
+    """read_log decodes a chuteviz log chunk by chunk, straight into the channels' arrays;
+    what it returns is what gathering every message first returns (exact, problems and
+    metadata included). Where the chunk-by-chunk pass meets what it does not take (chunks
+    out of time order, schema and channel records inside chunks), the file is read the
+    general way."""
+    from chuteviz.telemetry import reader as rd
+
+    path, traj = run
+    if log == "damaged chunk":
+        raw = bytearray(path.read_bytes())
+        offset = rd._summary(bytes(raw), rd._footer(bytes(raw)), rd.Scan("x", 0))["chunks"][5][0]
+        raw[offset + 200] ^= 0x10           # inside the chunk's compressed records
+        path = tmp_path / "damaged.mcap"
+        path.write_bytes(bytes(raw))
+    elif log == "statistics undercount":    # the arrays must grow (from room for 1 message)
+        summary = rd._summary
+
+        def undercount(raw, foot, out):
+            s = summary(raw, foot, out)
+            s["stats"] = (s["stats"][0], {cid: 1 for cid in s["stats"][1]})
+            return s
+        monkeypatch.setattr(rd, "_summary", undercount)
+    elif log == "chunks out of order":      # read in reverse: the time order check refuses
+        summary = rd._summary
+
+        def reversed_chunks(raw, foot, out):
+            s = summary(raw, foot, out)
+            s["chunks"] = s["chunks"][::-1]
+            return s
+        monkeypatch.setattr(rd, "_summary", reversed_chunks)
+    elif log == "foreign writer":            # schemas and channels inside the chunks
+        _rewrite_with_mcap_library(path, tmp_path / "foreign.mcap", "foreign")
+        path = tmp_path / "foreign.mcap"
+    streamed, gathered, took = _read_by_both_paths(path, monkeypatch)
+    assert took == (log in ("complete", "damaged chunk", "statistics undercount"))
+    _assert_same_read(streamed, gathered)
+    if log == "damaged chunk":
+        assert streamed.metadata["mcap"]["damaged_chunks"] == 1 and len(streamed) < len(traj)
+    else:
+        np.testing.assert_array_equal(streamed["time_s"], traj["time_s"])
+
+
+def test_the_chunk_decoder_refuses_what_it_does_not_take():
+    """decode_chunk stops at a message earlier than the one before, at a record that is not
+    a message, and at a malformed message, and says which (the reader then falls back)."""
+    from chuteviz.telemetry import _wire
+
+    def message(cid, t, data):
+        body = struct.pack("<HIQQ", cid, 0, t, t) + data
+        return struct.pack("<BQ", _wire.MESSAGE_OPCODE, len(body)) + body
+
+    good = b"\x09" + struct.pack("<d", 1.5)                 # field 1 (t_s), a double
+    cases = {_wire.CHUNK_DONE: message(1, 10, good) + message(1, 20, good),
+             _wire.CHUNK_UNORDERED: message(1, 20, good) + message(1, 10, good),
+             _wire.CHUNK_OTHER_RECORD: message(1, 10, good) + struct.pack("<BQ", 0x03, 0),
+             _wire.CHUNK_MALFORMED: message(1, 10, b"\x09\x00\x00")}
+    for want, records in cases.items():
+        out = np.zeros((1, 4))
+        count, id_count = np.zeros(2, np.int64), np.zeros(2, np.int64)
+        status, _ = _wire.decode_chunk(
+            np.frombuffer(records, np.uint8), 0, np.array([-1, 0]), np.array([[-1, 0]]),
+            np.array([0]), out, -1, np.zeros((1, 16), np.uint8), np.array([1]),
+            np.zeros((7, 0)), np.zeros(0, np.uint64), count, id_count, np.zeros(1, np.uint64),
+            _wire.decode_chunk_scratch())
+        assert status == want, (want, status)
+        if want == _wire.CHUNK_DONE:
+            assert count[0] == 2 and list(out[0, :2]) == [1.5, 1.5]

@@ -19,6 +19,7 @@ from chuteviz import _aot
 _A = _aot.Arr
 _I1, _I2, _F1, _U2 = _A(np.int64, 1), _A(np.int64, 2), _A(np.float64, 1), _A(np.uint8, 2)
 _I1W, _U1W = _A(np.int64, 1, written=True), _A(np.uint8, 1, written=True)
+_F1W = _A(np.float64, 1, written=True)
 _BUF = _A(np.uint8, 1, readonly=True)   # a file's bytes, read
 #: The entry points the telemetry modules call, as compiled ahead of time
 #: (:mod:`chuteviz._aot`), with the types they pass.
@@ -33,6 +34,11 @@ AOT = _aot.Kernel("wire", ("telemetry/_wire.py",), {
                                        _A(np.float64, 2, written=True))),
     "decode_frame_transforms": ("i8", (_BUF, _I1, _I1, _U2, _I1,
                                        _A(np.float64, 2, written=True))),
+    "decode_chunk": (("i8", "i8"), (_BUF, "i8", _I1, _I2, _I1, _A(np.float64, 2, written=True),
+                                    "i8", _U2, _I1, _A(np.float64, 2, written=True),
+                                    _A(np.uint64, 1, written=True), _I1W, _I1W,
+                                    _A(np.uint64, 1, written=True),
+                                    (_I1, _I1, _F1W, _A(np.uint64, 1, written=True)))),
 })
 #: The compiled module of :data:`AOT`, or None: numba's JIT compiles the functions below.
 _COMPILED = None if globals().get("_JIT_TWIN") else _aot.load(AOT)
@@ -375,80 +381,171 @@ def decode_channels(buf, msg_channel, offs, lens, chan_index, number_to_slot, ro
     return -1, -1
 
 
-@njit(cache=True)
-def decode_frame_transforms(buf, offs, lens, names, name_lens, out):  # noqa: C901
-    """Decode foxglove.FrameTransforms: for child frame f (``names[f]``), translation into
-    ``out[7 f : 7 f + 3, i]`` and rotation (x, y, z, w) into ``out[7 f + 3 : 7 f + 7, i]``.
-    Returns the index of the first malformed message, or -1."""
-    # Long (about 60 lines) on purpose: a compiled tag walk over nested messages
+@njit(cache=True, _nrt=False)
+def _decode_transforms(buf, p, end, names, name_lens, out, i, xyz, xyzw, dbl, dbytes):  # noqa: C901
+    """Decode the one foxglove.FrameTransforms message in ``buf[p:end]``: for child frame f
+    (``names[f]``), translation into ``out[7 f : 7 f + 3, i]`` and rotation (x, y, z, w)
+    into ``out[7 f + 3 : 7 f + 7, i]``. False if malformed."""
+    # Long (about 50 lines) on purpose: a compiled tag walk over nested messages
     # (FrameTransforms > FrameTransform > Vector3/Quaternion) with a bounds check at each
     # level; the per-field decoding is _decode_fields.
     nframes = names.shape[0]
+    while p < end:
+        tag, p = _get_varint(buf, p, end)
+        if p < 0:
+            return False
+        if tag != 0x0A:  # not a transform
+            p = _skip(buf, p, end, np.int64(tag & np.uint64(7)))
+            if p < 0:
+                return False
+            continue
+        ln, p = _get_varint(buf, p, end)
+        ft_end = p + np.int64(ln)
+        if ft_end > end:
+            return False
+        frame = -1
+        t_off, t_len, r_off, r_len = -1, 0, -1, 0
+        q = p
+        while q < ft_end:
+            ftag, q = _get_varint(buf, q, ft_end)
+            if q < 0:
+                return False
+            fnum = ftag >> np.uint64(3)
+            fwire = np.int64(ftag & np.uint64(7))
+            if fwire != 2:
+                q = _skip(buf, q, ft_end, fwire)
+                if q < 0:
+                    return False
+                continue
+            flen, q = _get_varint(buf, q, ft_end)
+            flen = np.int64(flen)
+            if fnum == 3:  # child_frame_id
+                for f in range(nframes):
+                    if name_lens[f] == flen:
+                        same = True
+                        for k in range(flen):
+                            if buf[q + k] != names[f, k]:
+                                same = False
+                                break
+                        if same:
+                            frame = f
+            elif fnum == 4:
+                t_off, t_len = q, flen
+            elif fnum == 5:
+                r_off, r_len = q, flen
+            q += flen
+        if frame >= 0:
+            # proto3: a field a standard encoder omits is zero; a frame that is not in the
+            # message at all stays NaN (the caller pre-fills NaN)
+            for k in range(7):
+                out[7 * frame + k, i] = 0.0
+            if t_off >= 0 and not _decode_fields(buf, t_off, t_off + t_len, xyz, 7 * frame,
+                                                 out, i, dbl, dbytes):
+                return False
+            if r_off >= 0 and not _decode_fields(buf, r_off, r_off + r_len, xyzw,
+                                                 7 * frame + 3, out, i, dbl, dbytes):
+                return False
+        p = ft_end
+    return True
+
+
+@njit(cache=True)
+def decode_frame_transforms(buf, offs, lens, names, name_lens, out):
+    """Decode foxglove.FrameTransforms messages ``buf[offs[i]:offs[i] + lens[i]]`` into
+    ``out[:, i]`` (see :func:`_decode_transforms`). Returns the index of the first malformed
+    message, or -1."""
     # Vector3 {x=1, y=2, z=3} and Quaternion {x=1, y=2, z=3, w=4}: field n to slot n - 1
     xyz = np.array([-1, 0, 1, 2], dtype=np.int64)
     xyzw = np.array([-1, 0, 1, 2, 3], dtype=np.int64)
     dbl = np.empty(1, np.float64)
     dbytes = dbl.view(np.uint64)
     for i in range(offs.shape[0]):
-        p = offs[i]
-        end = p + lens[i]
-        while p < end:
-            tag, p = _get_varint(buf, p, end)
-            if p < 0:
-                return i
-            if tag != 0x0A:  # not a transform
-                p = _skip(buf, p, end, np.int64(tag & np.uint64(7)))
-                if p < 0:
-                    return i
-                continue
-            ln, p = _get_varint(buf, p, end)
-            ft_end = p + np.int64(ln)
-            if ft_end > end:
-                return i
-            frame = -1
-            t_off, t_len, r_off, r_len = -1, 0, -1, 0
-            q = p
-            while q < ft_end:
-                ftag, q = _get_varint(buf, q, ft_end)
-                if q < 0:
-                    return i
-                fnum = ftag >> np.uint64(3)
-                fwire = np.int64(ftag & np.uint64(7))
-                if fwire != 2:
-                    q = _skip(buf, q, ft_end, fwire)
-                    if q < 0:
-                        return i
-                    continue
-                flen, q = _get_varint(buf, q, ft_end)
-                flen = np.int64(flen)
-                if fnum == 3:  # child_frame_id
-                    for f in range(nframes):
-                        if name_lens[f] == flen:
-                            same = True
-                            for k in range(flen):
-                                if buf[q + k] != names[f, k]:
-                                    same = False
-                                    break
-                            if same:
-                                frame = f
-                elif fnum == 4:
-                    t_off, t_len = q, flen
-                elif fnum == 5:
-                    r_off, r_len = q, flen
-                q += flen
-            if frame >= 0:
-                # proto3: a field a standard encoder omits is zero; a frame that is not in
-                # the message at all stays NaN (the caller pre-fills NaN)
-                for k in range(7):
-                    out[7 * frame + k, i] = 0.0
-                if t_off >= 0 and not _decode_fields(buf, t_off, t_off + t_len, xyz,
-                                                     7 * frame, out, i, dbl, dbytes):
-                    return i
-                if r_off >= 0 and not _decode_fields(buf, r_off, r_off + r_len, xyzw,
-                                                     7 * frame + 3, out, i, dbl, dbytes):
-                    return i
-            p = ft_end
+        if not _decode_transforms(buf, offs[i], offs[i] + lens[i], names, name_lens, out, i,
+                                  xyz, xyzw, dbl, dbytes):
+            return i
     return -1
+
+
+def decode_chunk_scratch() -> tuple[np.ndarray, ...]:
+    """The work arrays of :func:`decode_chunk` (it allocates nothing, so it needs no
+    reference counting): the Vector3 and Quaternion field-number maps, and one double with
+    its bytes as a uint64."""
+    dbl = np.empty(1, np.float64)
+    return (np.array([-1, 0, 1, 2], np.int64), np.array([-1, 0, 1, 2, 3], np.int64), dbl,
+            dbl.view(np.uint64))
+
+
+#: :func:`decode_chunk` statuses: done; a record other than a message (a schema or channel
+#: stored in the chunk); a message earlier than the one before; a malformed message; no
+#: room left in the channel's arrays (resume at the returned offset with more).
+CHUNK_DONE, CHUNK_OTHER_RECORD, CHUNK_UNORDERED, CHUNK_MALFORMED, CHUNK_FULL = range(5)
+
+
+@njit(cache=True, _nrt=False)
+def decode_chunk(buf, start, chan_index, number_to_slot, row0, out, tf_id, names, name_lens,
+                 tf_out, tf_time, count, id_count, last_time, scratch):
+    """Decode one chunk's message records, ``buf`` (its decompressed records) from byte
+    ``start``, straight into the channels' arrays, in file order: the reader's one pass
+    per chunk while the chunk is in cache (rather than gathering every chunk first).
+
+    A message of channel id c with ``k = chan_index[c] >= 0`` is the ``count[k]``-th of its
+    channel; its fields go to ``out[row0[k] + number_to_slot[k, n], count[k]]`` as in
+    :func:`decode_channels`. A message of channel ``tf_id`` (FrameTransforms) goes to
+    ``tf_out[:, count[-1]]``, its log time to ``tf_time``. ``id_count[c]`` counts every
+    message by channel id (those of channels not decoded too); ``last_time[0]`` is the log
+    time of the message before (for the order check, carried from chunk to chunk).
+
+    Returns
+    -------
+    status, offset
+        One of ``CHUNK_*``, and for ``CHUNK_FULL`` the record to resume at (the counts are
+        those of the messages before it). A record that runs past the end ends the chunk
+        (as :func:`scan_records`): the messages before it are kept.
+    """
+    xyz, xyzw, dbl, dbytes = scratch
+    ntf = count.shape[0] - 1
+    stop = buf.shape[0]
+    p = start
+    while p < stop:
+        if p + 9 > stop:
+            return CHUNK_DONE, p
+        op = buf[p]
+        length = _get_u64(buf, p + 1)
+        body = p + 9
+        if body + length > stop:
+            return CHUNK_DONE, p
+        if op != MESSAGE_OPCODE or length < 22:
+            return CHUNK_OTHER_RECORD, p
+        c = np.int64(buf[body]) | (np.int64(buf[body + 1]) << 8)
+        lt = _get_u64(buf, body + 6)
+        k = -1
+        if c == tf_id:
+            if count[ntf] >= tf_out.shape[1]:
+                return CHUNK_FULL, p
+        elif c < chan_index.shape[0]:
+            k = chan_index[c]
+            if k >= 0 and count[k] >= out.shape[1]:
+                return CHUNK_FULL, p
+        if lt < last_time[0]:
+            return CHUNK_UNORDERED, p
+        last_time[0] = lt
+        if c < id_count.shape[0]:
+            id_count[c] += 1
+        end = body + np.int64(length)
+        if c == tf_id:
+            i = count[ntf]
+            tf_time[i] = lt
+            if not _decode_transforms(buf, body + 22, end, names, name_lens, tf_out, i, xyz,
+                                      xyzw, dbl, dbytes):
+                return CHUNK_MALFORMED, p
+            count[ntf] += 1
+        elif k >= 0:
+            if not _decode_fields(buf, body + 22, end, number_to_slot[k], row0[k], out,
+                                  count[k], dbl, dbytes):
+                return CHUNK_MALFORMED, p
+            count[k] += 1
+        p = end
+    return CHUNK_DONE, p
 
 
 def build_ahead_of_time() -> None:
@@ -464,3 +561,4 @@ if _COMPILED is not None:  # the ahead-of-time compiled entry points (same code,
     scan_records = _aot.checked(_COMPILED, AOT, "scan_records")
     decode_channels = _aot.checked(_COMPILED, AOT, "decode_channels")
     decode_frame_transforms = _aot.checked(_COMPILED, AOT, "decode_frame_transforms")
+    decode_chunk = _aot.checked(_COMPILED, AOT, "decode_chunk")

@@ -68,6 +68,9 @@ class Scan:
     msg_time: np.ndarray = field(default=None, repr=False)
     msg_offset: np.ndarray = field(default=None, repr=False)
     msg_length: np.ndarray = field(default=None, repr=False)
+    #: the chuteviz channels, decoded chunk by chunk as the file was read (``read_log``'s
+    #: pass, :class:`_Streamed`); None when the messages were gathered instead (above)
+    topics: dict[str, dict[str, np.ndarray]] | None = field(default=None, repr=False)
 
     @property
     def complete(self) -> bool:
@@ -145,6 +148,8 @@ class _Parts:
     Gathering as it goes, rather than joining per-chunk parts at the end, spares a second
     copy of all the data and of the table (measured: ``read_mcap`` of pitch-10 at 20 Hz
     about 15 % faster; of its 1000 Hz log, 1.2 GB, 5.1 GB peak memory against 8.5 GB).
+    ``read_log`` decodes chunk by chunk instead where it can (:class:`_Streamed`); this is
+    the general path, and ``scan``'s (``chuteviz info``).
     """
 
     def __init__(self, nbytes: int = 0, nmessages: int = 0):
@@ -215,6 +220,103 @@ class _Parts:
             order = np.argsort(t, kind="stable")
             table = [a[order] for a in table]
         return (data, *table)
+
+
+class _NotStreamable(Exception):
+    """The file is not one :class:`_Streamed` decodes; the general path reads it."""
+
+
+class _Streamed:
+    """``read_log``'s pass over an indexed chuteviz log: each chunk's messages decoded into
+    the channels' arrays as the chunk is decompressed (:func:`_wire.decode_chunk`), while it
+    is in cache, instead of gathering every chunk's records and a message table first.
+
+    It takes only what the general path would decode the same way: a summary that names
+    every channel, known topics with their current schemas, one channel per topic. Anything
+    else in the chunks (a schema or channel stored in one, a message out of time order, a
+    malformed message) sets ``failed``, and :func:`scan` then reads the file again by the
+    general path, which gives its usual result or error. Measured against gathering:
+    pitch-10's 1000 Hz log (1.2 GB) reads in 6.2 s against 35 s, 2.46 GB peak resident
+    against 4.04 GB; at 20 Hz 130-140 ms against 137-143 ms, 90 MB against 137 MB. The
+    decoder itself allocates nothing (``_nrt=False``): with numba's reference counting it
+    was about 15 % slower than the general path's decoders.
+    """
+
+    def __init__(self, out: Scan, summary: dict):
+        known = {c.topic for c in chm.CHANNELS}
+        chans = [c for c in out.channels.values() if c.topic in known]
+        tf = [c for c in out.channels.values() if c.topic == chm.TF_TOPIC]
+        topics = [c.topic for c in chans + tf]
+        if (not chans or len(tf) > 1 or len(set(topics)) != len(topics)
+                or summary["stats"] is None
+                or any(c.encoding != "protobuf" for c in chans + tf)
+                or any(out.schemas.get(c.schema_id, ("",) * 3)[1:] !=
+                       ("protobuf", chm.custom_schema_bytes()) for c in chans)
+                or any(out.schemas.get(c.schema_id, ("",))[0] != chm.TF_SCHEMA for c in tf)):
+            raise _NotStreamable
+        try:
+            self.layout = _custom_layout(out, chans)
+        except McapError:
+            raise _NotStreamable from None
+        self.chans, self.tf = chans, (tf[0] if tf else None)
+        expected = summary["stats"][1]
+        cap = max([expected.get(c.id, 0) for c in chans + tf] + [1])
+        names, number_to_slot, row0, chan_index = self.layout
+        self.out = np.zeros((int(row0[-1]), cap))
+        self.frame_names, self.frame_lens = _frame_names()
+        self.tf_out = np.full((7 * len(self.frame_lens), cap if tf else 0), np.nan)
+        self.tf_time = np.empty(cap if tf else 0, np.uint64)
+        self.count = np.zeros(len(chans) + 1, np.int64)
+        self.id_count = np.zeros(max(out.channels) + 1, np.int64)
+        self.last_time = np.zeros(1, np.uint64)
+        self.args = (chan_index, number_to_slot, row0[:-1].astype(np.int64))
+        self.tf_id = self.tf.id if tf else -1
+        self.scratch = _wire.decode_chunk_scratch()
+        self.failed = False
+
+    def add_chunk(self, records: bytes) -> list[int]:
+        """Decode a chunk's messages (the chunk itself was checked by the caller)."""
+        if self.failed:
+            return []
+        buf = np.frombuffer(records, np.uint8)
+        at = 0
+        while True:
+            status, at = _wire.decode_chunk(
+                buf, at, *self.args, self.out, self.tf_id,
+                self.frame_names, self.frame_lens, self.tf_out, self.tf_time, self.count,
+                self.id_count, self.last_time, self.scratch)
+            if status != _wire.CHUNK_FULL:
+                break
+            self._grow()
+        self.failed = status != _wire.CHUNK_DONE
+        return []
+
+    def add_loose(self, *args) -> None:
+        self.failed = True
+
+    def _grow(self) -> None:
+        """Double the channels' arrays (a file holding more messages than its statistics
+        count)."""
+        cap = 2 * max(self.out.shape[1], 1)
+        out = np.zeros((self.out.shape[0], cap))
+        out[:, :self.out.shape[1]] = self.out
+        tf_out = np.full((self.tf_out.shape[0], cap if self.tf else 0), np.nan)
+        tf_out[:, :self.tf_out.shape[1]] = self.tf_out
+        tf_time = np.empty(tf_out.shape[1], np.uint64)
+        tf_time[:len(self.tf_time)] = self.tf_time
+        self.out, self.tf_out, self.tf_time = out, tf_out, tf_time
+
+    def count_of(self, cid: int) -> int:
+        return int(self.id_count[cid]) if cid < len(self.id_count) else 0
+
+    def topics(self) -> dict[str, dict[str, np.ndarray]]:
+        """The decoded channels by topic and field (as :func:`_decode_custom` and
+        :func:`_decode_tf` give them)."""
+        topics = _custom_topics(self.chans, self.layout, self.out, self.count[:-1])
+        if self.tf is not None:
+            n = int(self.count[-1])
+            topics[chm.TF_TOPIC] = _tf_topic(self.tf_time[:n], self.tf_out[:, :n])
+        return topics
 
 
 # Record handlers of :func:`scan`: (buffer, body offset, body length, record offset, scan,
@@ -428,9 +530,13 @@ def _read_records(raw: bytes, buf, out: Scan, parts: _Parts, resync) -> int:
     return data_end
 
 
-def scan(path: str | Path) -> Scan:
+def scan(path: str | Path, *, decode: bool = False) -> Scan:
     """Parse a file's records, tolerating truncation and damage. Raises McapError if it is
     not MCAP.
+
+    ``decode=True`` (``read_log``'s pass) decodes the chuteviz channels of an indexed log
+    chunk by chunk into ``topics`` (:class:`_Streamed`) rather than gathering the messages;
+    a file it does not take is read the general way, and ``topics`` is None.
 
     Every CRC the format has is checked: each chunk's, each attachment's, the data
     section's (DataEnd) and the summary's (Footer). With an intact summary, every record is
@@ -456,8 +562,17 @@ def scan(path: str | Path) -> Scan:
     foot = _footer(raw)
     summary = _summary(raw, foot, out) if foot else None
     if summary is not None and summary["chunks"]:
-        parts = _Parts(*_sizes(raw, summary))
+        parts = None
+        if decode:
+            try:
+                parts = _Streamed(out, summary)
+            except _NotStreamable:
+                pass
+        parts = parts or _Parts(*_sizes(raw, summary))
         data_end = _read_indexed(raw, buf, out, parts, summary)
+        if getattr(parts, "failed", False):
+            del raw, buf, parts
+            return scan(path)  # something the chunk-by-chunk pass does not take
     else:   # truncated, a damaged summary, or an unchunked file from another writer
         parts = _Parts(2 * len(raw), len(raw) // 40)
         tried: set[int] = set()
@@ -482,7 +597,8 @@ def scan(path: str | Path) -> Scan:
                    "metadata is damaged, and the copy is used")
     out = _with_messages(out, parts)
     for cid, k in out.expected_messages.items():
-        got = int(np.sum(out.msg_channel == cid))
+        got = parts.count_of(cid) if isinstance(parts, _Streamed) \
+            else int(np.sum(out.msg_channel == cid))
         if got != k and cid in out.channels:
             out.report(f"{out.channels[cid].topic}: {got} of the {k} messages the statistics "
                        "count were read")
@@ -569,8 +685,12 @@ def _read_indexed(raw, buf, out: Scan, parts: _Parts, summary: dict) -> int:
     return data_end
 
 
-def _with_messages(out: Scan, gathered: _Parts) -> Scan:
-    """The scan with every message in one buffer and one message table, in time order."""
+def _with_messages(out: Scan, gathered) -> Scan:
+    """The scan with every message in one buffer and one message table, in time order (or
+    with the channels a :class:`_Streamed` pass decoded)."""
+    if isinstance(gathered, _Streamed):
+        out.topics = gathered.topics()
+        return out
     (out.data, out.msg_channel, out.msg_time, out.msg_offset,
      out.msg_length) = gathered.joined()
     return out
@@ -664,8 +784,10 @@ def _messages(scan_: Scan, cid: int):
     return scan_.data, scan_.msg_offset[sel], scan_.msg_length[sel], scan_.msg_time[sel]
 
 
-def _decode_custom(scan_: Scan, chans: list[_Chan]) -> dict[str, dict[str, np.ndarray]]:
-    """Every chuteviz channel of ``chans``, decoded in one pass over the messages."""
+def _custom_layout(scan_: Scan, chans: list[_Chan]):
+    """Where each channel's fields go in one decoding array: (field names per channel,
+    field number -> slot per channel, first row per channel (and the total), channel id ->
+    channel index). Raises McapError for a schema chuteviz does not read."""
     fields = [_check_schema(scan_, chan) for chan in chans]
     names = [list(f) for f in fields]  # t_s, then the fields the file's schema version has
     width = max(max(num for num, _ in f.values()) for f in fields) + 1
@@ -675,15 +797,12 @@ def _decode_custom(scan_: Scan, chans: list[_Chan]) -> dict[str, dict[str, np.nd
         number_to_slot[k, [f[n][0] for n in nm]] = np.arange(len(nm))
     chan_index = np.full(max(c.id for c in chans) + 1, -1, dtype=np.int64)
     chan_index[[c.id for c in chans]] = np.arange(len(chans))
-    ids = scan_.msg_channel
-    counts = [int(np.count_nonzero(ids == c.id)) for c in chans]
-    out = np.zeros((int(row0[-1]), max(counts)))
-    bad_k, bad = _wire.decode_channels(scan_.data, ids, scan_.msg_offset, scan_.msg_length,
-                                       chan_index, number_to_slot, row0[:-1].astype(np.int64),
-                                       out)
-    if bad_k >= 0:
-        raise McapError(f"{scan_.path}: message {bad} on {chans[bad_k].topic} is not valid "
-                        "protobuf")
+    return names, number_to_slot, row0, chan_index
+
+
+def _custom_topics(chans: list[_Chan], layout, out: np.ndarray, counts) -> dict:
+    """Each channel's decoded fields (rows of ``out``, views), by topic and field name."""
+    names, _, row0, _ = layout
     topics = {}
     for k, chan in enumerate(chans):
         decoded = dict(zip(names[k], out[row0[k]:row0[k + 1], :counts[k]]))
@@ -694,23 +813,49 @@ def _decode_custom(scan_: Scan, chans: list[_Chan]) -> dict[str, dict[str, np.nd
     return topics
 
 
+def _decode_custom(scan_: Scan, chans: list[_Chan]) -> dict[str, dict[str, np.ndarray]]:
+    """Every chuteviz channel of ``chans``, decoded in one pass over the messages."""
+    layout = _custom_layout(scan_, chans)
+    _, number_to_slot, row0, chan_index = layout
+    ids = scan_.msg_channel
+    counts = [int(np.count_nonzero(ids == c.id)) for c in chans]
+    out = np.zeros((int(row0[-1]), max(counts)))
+    bad_k, bad = _wire.decode_channels(scan_.data, ids, scan_.msg_offset, scan_.msg_length,
+                                       chan_index, number_to_slot, row0[:-1].astype(np.int64),
+                                       out)
+    if bad_k >= 0:
+        raise McapError(f"{scan_.path}: message {bad} on {chans[bad_k].topic} is not valid "
+                        "protobuf")
+    return _custom_topics(chans, layout, out, counts)
+
+
 def _decode_tf(scan_: Scan, chan: _Chan) -> dict[str, np.ndarray]:
     schema = scan_.schemas.get(chan.schema_id)
     if schema is None or schema[0] != chm.TF_SCHEMA:
         raise McapError(f"{scan_.path}: {chan.topic} has schema "
                         f"'{schema[0] if schema else None}', expected '{chm.TF_SCHEMA}'")
-    frames = [name for name, _ in chm.TF_FRAMES]
-    names = np.zeros((len(frames), 16), np.uint8)
-    lens_ = np.array([len(f) for f in frames], np.int64)
-    for k, f in enumerate(frames):
-        names[k, :len(f)] = np.frombuffer(f.encode(), np.uint8)
+    names, lens_ = _frame_names()
     buf, offs, lens, times = _messages(scan_, chan.id)
-    out = np.full((7 * len(frames), len(offs)), np.nan)
+    out = np.full((7 * len(names), len(offs)), np.nan)
     bad = _wire.decode_frame_transforms(buf, offs, lens, names, lens_, out)
     if bad >= 0:
         raise McapError(f"{scan_.path}: message {bad} on {chan.topic} is not valid protobuf")
-    result = {"log_time_ns": times}
+    return _tf_topic(times, out)
+
+
+def _frame_names() -> tuple[np.ndarray, np.ndarray]:
+    """/tf's child frame names as the decoders take them: (nframes, 16) bytes and lengths."""
+    frames = [name for name, _ in chm.TF_FRAMES]
+    names = np.zeros((len(frames), 16), np.uint8)
     for k, f in enumerate(frames):
+        names[k, :len(f)] = np.frombuffer(f.encode(), np.uint8)
+    return names, np.array([len(f) for f in frames], np.int64)
+
+
+def _tf_topic(times: np.ndarray, out: np.ndarray) -> dict[str, np.ndarray]:
+    """/tf's decoded frames (rows of ``out``, 7 per frame) by "frame.component"."""
+    result = {"log_time_ns": times}
+    for k, (f, _) in enumerate(chm.TF_FRAMES):
         for j, comp in enumerate(("x", "y", "z", "qx", "qy", "qz", "qw")):
             result[f"{f}.{comp}"] = out[7 * k + j]
     return result
@@ -735,7 +880,9 @@ class Log:
 
 def read_log(path: str | Path) -> Log:
     """Decode every chuteviz channel of a log (tolerating truncation)."""
-    s = scan(path)
+    s = scan(path, decode=True)
+    if s.topics is not None:
+        return Log(s, s.topics)
     topics: dict[str, dict[str, np.ndarray]] = {}
     known = {c.topic for c in chm.CHANNELS} | {chm.TF_TOPIC}
     custom = []
