@@ -42,6 +42,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
 import numpy as np
 
 import chuteviz

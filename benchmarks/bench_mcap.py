@@ -34,6 +34,7 @@ import time
 import zlib
 from pathlib import Path
 
+import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
 import numpy as np
 
 import chuteviz
@@ -120,6 +121,49 @@ def floor(chunks: list[bytes], compression: str) -> float:
     return best
 
 
+def safe_floor(chunks: list[bytes], compression: str, path: Path) -> float:
+    """The floor plus what the writer's documented safety costs on the same records: each
+    compressed chunk written to ``path`` and flushed to the OS as it is made (the crash window
+    of one chunk), and the running CRC-32 of the file's bytes (the DataEnd CRC that covers
+    the records without a CRC of their own). Best of 3."""
+    compress = _compressor(compression)
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        crc = 0
+        with open(path, "wb") as f:
+            for c in chunks:
+                z = compress(c)
+                zlib.crc32(c)
+                crc = zlib.crc32(z, crc)
+                f.write(z)
+                f.flush()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def encode_only(traj) -> float:
+    """The compiled encoding alone (encode_block per 1 s chunk, into one reused buffer):
+    what the writer adds to the safe floor besides its Python. Best of 3."""
+    L = _Layout()
+    data = np.vstack([np.asarray(traj[c]) for c in COLUMNS])
+    t = data[0]
+    edges = np.unique(np.concatenate([[0], np.searchsorted(t, np.arange(0.0, t[-1] + 1.0)),
+                                      [len(t)]]))
+    width = int(np.max(np.diff(edges)))
+    out = np.empty(width * L.per_sample, dtype=np.uint8)
+    index = np.empty((L.n_custom + 1, width, 2), dtype=np.uint64)
+    best = float("inf")
+    for _ in range(3):
+        seq = np.zeros(L.n_custom + 1, dtype=np.int64)
+        t0 = time.perf_counter()
+        for a, b in zip(edges[:-1], edges[1:]):
+            _wire.encode_block(data[:, a:b], 0, seq, L.ch_ids, L.ch_nf, L.f_rows, L.f_scale,
+                               L.tf_id, L.tf_rows, L.rot_rows, L.names, L.name_lens, out, index)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
 def messages(chunks: list[bytes]):
     """(channel id, log time, data) of every message record in the chunks."""
     out = []
@@ -185,8 +229,8 @@ def main() -> int:
     assert len(msgs) == n_msgs
     path = tmp / "chuteviz.mcap"
     telemetry.read_mcap(chuteviz.write_mcap(traj, path, overwrite=True))  # warm
-    rows = {k: [] for k in ("sim", "sim_o", "sim_o10", "writer", "floor", "read", "lib_w",
-                            "lib_r")}
+    rows = {k: [] for k in ("sim", "sim_o", "sim_o10", "writer", "floor", "safe", "encode",
+                            "read", "lib_w", "lib_r")}
 
     inside = []  # the writer's own encode + compress + write time during simulate -o
     read_sys = []  # system (kernel) CPU time of each read
@@ -205,6 +249,8 @@ def main() -> int:
         rows["sim_o10"].append(_timed(streamed(10.0)))
         rows["writer"].append(_timed(lambda: chuteviz.write_mcap(traj, path, overwrite=True)))
         rows["floor"].append(floor(chunks, "lz4"))
+        rows["safe"].append(safe_floor(chunks, "lz4", tmp / "floor.bin"))
+        rows["encode"].append(encode_only(traj))
         sys0 = resource.getrusage(resource.RUSAGE_SELF).ru_stime
         rows["read"].append(_timed(lambda: telemetry.read_mcap(path)))
         read_sys.append(resource.getrusage(resource.RUSAGE_SELF).ru_stime - sys0)
@@ -234,6 +280,11 @@ def main() -> int:
           f"{n_msgs / m['writer'] / 1e6:.2f} M msg/s (with gathering the columns, the "
           "metadata and the summary)")
     print(f"floor: LZ4 + CRC-32 of the records   {ms('floor')}")
+    print(f"  + each chunk written and flushed, and the file's running CRC (the writer's "
+          f"crash window and DataEnd CRC): {ms('safe')}; the writer is "
+          f"{m['writer'] / m['safe']:.2f}x that")
+    print(f"  the compiled encoding alone          {ms('encode')}; the writer is "
+          f"{m['writer'] / (m['safe'] + m['encode']):.2f}x (that + the encoding)")
     print(f"read_mcap                            {ms('read')}   (rounds: "
           f"{', '.join(f'{x * 1e3:.0f}' for x in rows['read'])} ms; of which in the kernel: "
           f"{', '.join(f'{x * 1e3:.0f}' for x in read_sys)} ms, on the same page faults "

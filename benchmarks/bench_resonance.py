@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 
+import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
 import numpy as np
 
 import chuteviz

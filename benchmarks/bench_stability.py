@@ -15,6 +15,7 @@ import argparse
 import statistics
 import time
 
+import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
 import numpy as np
 
 from chuteviz.analysis import stability as st

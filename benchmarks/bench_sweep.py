@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
+
 from chuteviz.case import load_case
 from chuteviz.simulation import simulate
 from chuteviz.simulation.pool import available_cpus

@@ -119,3 +119,23 @@ def test_reports_say_when_they_wrote_no_figures(tmp_path, argv):
     assert "no figures: matplotlib is not installed (pip install -e '.[plots]')" in r.stdout
     assert (tmp_path / "out" / "report.md").exists()
     assert not list((tmp_path / "out").glob("*.png"))
+
+
+@pytest.mark.parametrize("switch, advised", [(None, False), ("1", True)])
+def test_the_command_runs_numpy_without_huge_page_advice_unless_told(switch, advised):
+    """The chuteviz command sets numpy's NUMPY_MADVISE_HUGEPAGE switch to 0 before numpy
+    loads (first writes into large arrays can stall on huge-page compaction; see
+    chuteviz/cli/__init__.py), and leaves a value the user set alone."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    if switch is not None:
+        env["NUMPY_MADVISE_HUGEPAGE"] = switch
+    code = ("from chuteviz.cli import main\n"
+            "main(['cases'])\n"
+            "from numpy._core.multiarray import _get_madvise_hugepage\n"
+            "print('advice', _get_madvise_hugepage())\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO,
+                       env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == f"advice {advised}"
