@@ -53,8 +53,9 @@ C_SOURCE = REPO.parent / "shared" / "reference" / "climit" / "descent.c"
 MODEL_SOURCE = Path(__file__).resolve().parent / "climit_model.c"
 TARGET_INTEGRATION = 1.3
 TARGET_FULL = 2.0
-#: chuteviz against the same model in C (climit_model.c): the implementation's own cost
-TARGET_SAME_MODEL = 1.1
+#: chuteviz against the same model in C (climit_model.c), both runs: the issue's own factor
+#: for "at the compiled limit" (1.3x), applied to C that does the same work
+TARGET_SAME_MODEL = 1.3
 
 
 def c_runner(source: Path, workdir: Path):
