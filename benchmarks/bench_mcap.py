@@ -88,22 +88,31 @@ def straightforward(traj, path: Path) -> tuple[float, int]:
     return time.perf_counter() - t0, count
 
 
-def encoded_chunks(traj) -> list[tuple[bytes, np.ndarray]]:
-    """The run encoded into the writer's 1 s chunks (untimed): each chunk's records, and
-    the (offset, length, channel, log time) of each message in them."""
-    L = _Layout()
+def one_second_blocks(traj) -> tuple[_Layout, list[np.ndarray]]:
+    """The writer's layout, and the run's columns cut into its 1 s chunks (views)."""
     data = np.vstack([np.asarray(traj[c]) for c in COLUMNS])
     t = data[0]
     edges = np.unique(np.concatenate([[0], np.searchsorted(t, np.arange(0.0, t[-1] + 1.0)),
                                       [len(t)]]))
+    return _Layout(), [data[:, a:b] for a, b in zip(edges[:-1], edges[1:])]
+
+
+def encode(L: _Layout, block: np.ndarray, seq: np.ndarray, out: np.ndarray,
+           index: np.ndarray) -> int:
+    """One block's records into ``out``, as the writer encodes them: bytes written."""
+    return _wire.encode_block(block, 0, seq, L.ch_ids, L.ch_nf, L.f_rows, L.f_scale, L.tf_id,
+                              L.tf_rows, L.rot_rows, L.names, L.name_lens, out, index)
+
+
+def encoded_chunks(traj) -> list[bytes]:
+    """The run encoded into the writer's 1 s chunks (untimed): each chunk's records."""
+    L, blocks = one_second_blocks(traj)
     seq = np.zeros(L.n_custom + 1, dtype=np.int64)
     chunks = []
-    for a, b in zip(edges[:-1], edges[1:]):
-        out = np.empty((b - a) * L.per_sample, dtype=np.uint8)
-        index = np.empty((L.n_custom + 1, b - a, 2), dtype=np.uint64)
-        nb = _wire.encode_block(np.ascontiguousarray(data[:, a:b]), 0, seq, L.ch_ids, L.ch_nf,
-                                L.f_rows, L.f_scale, L.tf_id, L.tf_rows, L.rot_rows, L.names,
-                                L.name_lens, out, index)
+    for block in blocks:
+        n = block.shape[1]
+        out = np.empty(n * L.per_sample, dtype=np.uint8)
+        nb = encode(L, block, seq, out, np.empty((L.n_custom + 1, n, 2), dtype=np.uint64))
         chunks.append(out[:nb].tobytes())
     return chunks
 
@@ -145,21 +154,16 @@ def safe_floor(chunks: list[bytes], compression: str, path: Path) -> float:
 def encode_only(traj) -> float:
     """The compiled encoding alone (encode_block per 1 s chunk, into one reused buffer):
     what the writer adds to the safe floor besides its Python. Best of 3."""
-    L = _Layout()
-    data = np.vstack([np.asarray(traj[c]) for c in COLUMNS])
-    t = data[0]
-    edges = np.unique(np.concatenate([[0], np.searchsorted(t, np.arange(0.0, t[-1] + 1.0)),
-                                      [len(t)]]))
-    width = int(np.max(np.diff(edges)))
+    L, blocks = one_second_blocks(traj)
+    width = max(b.shape[1] for b in blocks)
     out = np.empty(width * L.per_sample, dtype=np.uint8)
     index = np.empty((L.n_custom + 1, width, 2), dtype=np.uint64)
     best = float("inf")
     for _ in range(3):
         seq = np.zeros(L.n_custom + 1, dtype=np.int64)
         t0 = time.perf_counter()
-        for a, b in zip(edges[:-1], edges[1:]):
-            _wire.encode_block(data[:, a:b], 0, seq, L.ch_ids, L.ch_nf, L.f_rows, L.f_scale,
-                               L.tf_id, L.tf_rows, L.rot_rows, L.names, L.name_lens, out, index)
+        for block in blocks:
+            encode(L, block, seq, out, index)
         best = min(best, time.perf_counter() - t0)
     return best
 

@@ -634,7 +634,7 @@ def test_the_chunk_decoder_refuses_what_it_does_not_take():
             np.frombuffer(records, np.uint8), 0, np.array([-1, 0]), np.array([[-1, 0]]),
             np.array([0]), out, -1, np.zeros((1, 16), np.uint8), np.array([1]),
             np.zeros((7, 0)), np.zeros(0, np.uint64), count, id_count, np.zeros(1, np.uint64),
-            _wire.decode_chunk_scratch())
+            _wire.decode_scratch())
         assert status == want, (want, status)
         if want == _wire.CHUNK_DONE:
             assert count[0] == 2 and list(out[0, :2]) == [1.5, 1.5]

@@ -19,7 +19,8 @@ from chuteviz import _aot
 _A = _aot.Arr
 _I1, _I2, _F1, _U2 = _A(np.int64, 1), _A(np.int64, 2), _A(np.float64, 1), _A(np.uint8, 2)
 _I1W, _U1W = _A(np.int64, 1, written=True), _A(np.uint8, 1, written=True)
-_F1W = _A(np.float64, 1, written=True)
+#: decode_scratch()'s arrays
+_SCRATCH = (_I1, _I1, _A(np.float64, 1, written=True), _A(np.uint64, 1, written=True))
 _BUF = _A(np.uint8, 1, readonly=True)   # a file's bytes, read
 #: The entry points the telemetry modules call, as compiled ahead of time
 #: (:mod:`chuteviz._aot`), with the types they pass.
@@ -33,12 +34,11 @@ AOT = _aot.Kernel("wire", ("telemetry/_wire.py",), {
     "decode_channels": (("i8", "i8"), (_BUF, _I1, _I1, _I1, _I1, _I2, _I1,
                                        _A(np.float64, 2, written=True))),
     "decode_frame_transforms": ("i8", (_BUF, _I1, _I1, _U2, _I1,
-                                       _A(np.float64, 2, written=True))),
+                                       _A(np.float64, 2, written=True), _SCRATCH)),
     "decode_chunk": (("i8", "i8"), (_BUF, "i8", _I1, _I2, _I1, _A(np.float64, 2, written=True),
                                     "i8", _U2, _I1, _A(np.float64, 2, written=True),
                                     _A(np.uint64, 1, written=True), _I1W, _I1W,
-                                    _A(np.uint64, 1, written=True),
-                                    (_I1, _I1, _F1W, _A(np.uint64, 1, written=True)))),
+                                    _A(np.uint64, 1, written=True), _SCRATCH)),
 })
 #: The compiled module of :data:`AOT`, or None: numba's JIT compiles the functions below.
 _COMPILED = None if globals().get("_JIT_TWIN") else _aot.load(AOT)
@@ -252,6 +252,12 @@ def _get_u64(buf, p):
     return v
 
 
+@njit(cache=True, inline="always")
+def _message_header(buf, body):
+    """Channel id and log time of the message record whose body starts at ``body``."""
+    return np.int64(buf[body]) | (np.int64(buf[body + 1]) << 8), _get_u64(buf, body + 6)
+
+
 @njit(cache=True)
 def scan_records(buf, start, stop, at, out_ch, out_time, out_off, out_len, other):
     """List the MCAP message records in ``buf[start:stop]`` (a chunk's records).
@@ -278,8 +284,7 @@ def scan_records(buf, start, stop, at, out_ch, out_time, out_off, out_len, other
         if body + length > stop:
             return nm - at, no, False
         if op == MESSAGE_OPCODE and length >= 22:
-            out_ch[nm] = np.int64(buf[body]) | (np.int64(buf[body + 1]) << 8)
-            out_time[nm] = _get_u64(buf, body + 6)
+            out_ch[nm], out_time[nm] = _message_header(buf, body)
             out_off[nm] = body + 22
             out_len[nm] = length - 22
             nm += 1
@@ -449,16 +454,12 @@ def _decode_transforms(buf, p, end, names, name_lens, out, i, xyz, xyzw, dbl, db
     return True
 
 
-@njit(cache=True)
-def decode_frame_transforms(buf, offs, lens, names, name_lens, out):
+@njit(cache=True, _nrt=False)
+def decode_frame_transforms(buf, offs, lens, names, name_lens, out, scratch):
     """Decode foxglove.FrameTransforms messages ``buf[offs[i]:offs[i] + lens[i]]`` into
-    ``out[:, i]`` (see :func:`_decode_transforms`). Returns the index of the first malformed
-    message, or -1."""
-    # Vector3 {x=1, y=2, z=3} and Quaternion {x=1, y=2, z=3, w=4}: field n to slot n - 1
-    xyz = np.array([-1, 0, 1, 2], dtype=np.int64)
-    xyzw = np.array([-1, 0, 1, 2, 3], dtype=np.int64)
-    dbl = np.empty(1, np.float64)
-    dbytes = dbl.view(np.uint64)
+    ``out[:, i]`` (see :func:`_decode_transforms`; ``scratch`` from :func:`decode_scratch`).
+    Returns the index of the first malformed message, or -1."""
+    xyz, xyzw, dbl, dbytes = scratch
     for i in range(offs.shape[0]):
         if not _decode_transforms(buf, offs[i], offs[i] + lens[i], names, name_lens, out, i,
                                   xyz, xyzw, dbl, dbytes):
@@ -466,10 +467,11 @@ def decode_frame_transforms(buf, offs, lens, names, name_lens, out):
     return -1
 
 
-def decode_chunk_scratch() -> tuple[np.ndarray, ...]:
-    """The work arrays of :func:`decode_chunk` (it allocates nothing, so it needs no
-    reference counting): the Vector3 and Quaternion field-number maps, and one double with
-    its bytes as a uint64."""
+def decode_scratch() -> tuple[np.ndarray, ...]:
+    """The work arrays of :func:`decode_chunk` and :func:`decode_frame_transforms` (they
+    allocate nothing, so they need no reference counting): the Vector3 {x=1, y=2, z=3} and
+    Quaternion {x=1, y=2, z=3, w=4} field-number-to-slot maps, and one double with its bytes
+    as a uint64."""
     dbl = np.empty(1, np.float64)
     return (np.array([-1, 0, 1, 2], np.int64), np.array([-1, 0, 1, 2, 3], np.int64), dbl,
             dbl.view(np.uint64))
@@ -516,8 +518,7 @@ def decode_chunk(buf, start, chan_index, number_to_slot, row0, out, tf_id, names
             return CHUNK_DONE, p
         if op != MESSAGE_OPCODE or length < 22:
             return CHUNK_OTHER_RECORD, p
-        c = np.int64(buf[body]) | (np.int64(buf[body + 1]) << 8)
-        lt = _get_u64(buf, body + 6)
+        c, lt = _message_header(buf, body)
         k = -1
         if c == tf_id:
             if count[ntf] >= tf_out.shape[1]:

@@ -261,7 +261,7 @@ class _Streamed:
         self.chans, self.tf = chans, (tf[0] if tf else None)
         expected = summary["stats"][1]
         cap = max([expected.get(c.id, 0) for c in chans + tf] + [1])
-        names, number_to_slot, row0, chan_index = self.layout
+        _, number_to_slot, row0, chan_index = self.layout
         self.out = np.zeros((int(row0[-1]), cap))
         self.frame_names, self.frame_lens = _frame_names()
         self.tf_out = np.full((7 * len(self.frame_lens), cap if tf else 0), np.nan)
@@ -271,7 +271,7 @@ class _Streamed:
         self.last_time = np.zeros(1, np.uint64)
         self.args = (chan_index, number_to_slot, row0[:-1].astype(np.int64))
         self.tf_id = self.tf.id if tf else -1
-        self.scratch = _wire.decode_chunk_scratch()
+        self.scratch = _wire.decode_scratch()
         self.failed = False
 
     def add_chunk(self, records: bytes) -> list[int]:
@@ -290,9 +290,6 @@ class _Streamed:
             self._grow()
         self.failed = status != _wire.CHUNK_DONE
         return []
-
-    def add_loose(self, *args) -> None:
-        self.failed = True
 
     def _grow(self) -> None:
         """Double the channels' arrays (a file holding more messages than its statistics
@@ -837,7 +834,8 @@ def _decode_tf(scan_: Scan, chan: _Chan) -> dict[str, np.ndarray]:
     names, lens_ = _frame_names()
     buf, offs, lens, times = _messages(scan_, chan.id)
     out = np.full((7 * len(names), len(offs)), np.nan)
-    bad = _wire.decode_frame_transforms(buf, offs, lens, names, lens_, out)
+    bad = _wire.decode_frame_transforms(buf, offs, lens, names, lens_, out,
+                                        _wire.decode_scratch())
     if bad >= 0:
         raise McapError(f"{scan_.path}: message {bad} on {chan.topic} is not valid protobuf")
     return _tf_topic(times, out)
