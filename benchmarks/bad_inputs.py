@@ -93,6 +93,8 @@ def inputs(d: Path) -> list[tuple[str, list[str], str]]:
          "is a folder, not a file"),
         ("logs", ["info", f["empty.mcap"]], "empty"),
         ("logs", ["export", f["empty.mcap"], "-o", d / "e.csv"], "empty"),
+        ("logs", ["resonance", d / "first-second.mcap"], "holds no samples"),
+        ("logs", ["view", d / "first-second.mcap", "-o", d / "f.rrd"], "holds no samples"),
     ]
 
 
@@ -114,9 +116,15 @@ def run_one(argv, timeout_s: float = 120.0) -> tuple[int, str]:
 
 
 def prepare(d: Path) -> None:
-    """The one good log some inputs point at."""
+    """The one good log some inputs point at, and the start of it a run killed within its
+    first simulated second leaves: up to its first chunk."""
+    from mcap.reader import make_reader
+
     run_one(["simulate", "baseline", "--set", "initial.altitude_m=1500", "--set",
              "initial.velocity_m_s=[0,0,7]", "-o", d / "ok.mcap"])
+    with open(d / "ok.mcap", "rb") as f:
+        first = make_reader(f).get_summary().chunk_indexes[0].chunk_start_offset
+    (d / "first-second.mcap").write_bytes((d / "ok.mcap").read_bytes()[:first])
 
 
 def judge(code: int, err: str, words: str) -> str:

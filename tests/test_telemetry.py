@@ -243,6 +243,41 @@ def test_truncated_at_any_byte_reads_every_complete_chunk(tmp_path, run):
 
 
 @pytest.mark.cli
+def test_a_log_cut_before_its_first_chunk_is_refused_in_one_line(tmp_path, run):
+    """Where a run stopped in its first simulated second leaves its log: cut after the magic
+    bytes, after the channels and attachments (between two records), and inside the first
+    chunk. Reading it says in one line that it holds nothing and why; every command that
+    needs samples exits non-zero with that line, no traceback; info says TRUNCATED and why."""
+    from mcap.reader import make_reader
+
+    from chuteviz.telemetry.export import table
+
+    path, _ = run
+    data = path.read_bytes()
+    with open(path, "rb") as f:
+        first = make_reader(f).get_summary().chunk_indexes[0]
+    cuts = {8: "before its channels were written",
+            first.chunk_start_offset: "between two records",
+            first.chunk_start_offset + first.chunk_length - 1: "is cut short)"}
+    for cut, why in cuts.items():
+        cut_path = tmp_path / f"cut{cut}.mcap"
+        cut_path.write_bytes(data[:cut])
+        for read in (telemetry.read_mcap, table):
+            with pytest.raises(McapError, match="holds no") as e:
+                read(cut_path)
+            assert why in str(e.value) and "\n" not in str(e.value), str(e.value)
+    middle = tmp_path / f"cut{first.chunk_start_offset}.mcap"
+    r = cli("info", str(middle))
+    assert r.returncode == 3 and "TRUNCATED: the file ends at byte" in r.stdout, r.stdout
+    for args in (["resonance", str(middle)], ["export", str(middle), "-o", str(tmp_path / "x.csv")],
+                 ["view", str(middle), "-o", str(tmp_path / "x.rrd")]):
+        r = cli(*args)
+        assert r.returncode != 0 and "Traceback" not in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and "holds no samples" in r.stderr, r.stderr
+    assert not (tmp_path / "x.csv").exists() and not (tmp_path / "x.rrd").exists()
+
+
+@pytest.mark.cli
 def test_sigkill_mid_run_leaves_a_readable_truncated_log(tmp_path):
     """A `chuteviz simulate -o` process killed with SIGKILL mid-run. The run is made slow with
     a 2 ms step limit (the output is still 20 Hz), and killed once its log passes 3 MB."""

@@ -524,6 +524,9 @@ def _read_records(raw: bytes, buf, out: Scan, parts: _Parts, resync) -> int:
             p = nxt
             continue
         p = body + length
+    if p >= n and data_end < 0:  # cut between two records: nothing says it but the end
+        out.report(f"the file ends at byte {n}, between two records, without its summary "
+                   "and footer", damage=False)
     return data_end
 
 
@@ -906,8 +909,23 @@ def read_log(path: str | Path) -> Log:
                             f"({e}); the file is damaged") from None
     if not any(t in topics for t in (c.topic for c in chm.CHANNELS)):
         found = ", ".join(sorted(c.topic for c in s.channels.values())) or "none"
+        if not s.ended and not s.channels:
+            raise McapError(f"{s.path}: the file is cut short before its channels were "
+                            f"written ({s.problem}): it holds no telemetry; the run was "
+                            "stopped as it started")
         raise McapError(f"{s.path}: no chuteviz telemetry in this file (topics: {found})")
     return Log(s, topics)
+
+
+def no_samples_error(s: Scan) -> McapError:
+    """The error for a log whose channels hold no sample (a run stopped in its first
+    segment, or one that failed before it): why, from the file."""
+    run = s.metadata.get("run", {})
+    ended = run.get("error") or run.get("termination") or "no reason recorded"
+    why = (f"it is cut short before its first chunk ({s.problem})" if not s.ended else
+           f"the run wrote none ({ended})")
+    return McapError(f"{s.path}: the log holds no samples: {why}; 'chuteviz info' shows what "
+                     "it does hold")
 
 
 def _common_samples(log: Log) -> int:
@@ -1011,6 +1029,8 @@ def read_mcap(path: str | Path) -> Trajectory:
         raise McapError(f"{s.path}: cannot rebuild a trajectory without {', '.join(missing)}; "
                         "use 'chuteviz export' for the channels it has")
     n = _common_samples(log)
+    if n == 0:
+        raise no_samples_error(s)
     # the columns are rows of the decoder's arrays (contiguous views, not copies: at
     # 1000 Hz a copy of every column was a third of the read); they are handed over, as
     # nothing else keeps the log
