@@ -160,9 +160,12 @@ def scaling_table(repeat: int) -> bool:
         n = traj.metadata.get("samples_streamed", len(traj))
         touch = first_touch_s(len(traj) * len(OUTPUT_NAMES) * 8 * 5 // 4)  # + capacity slack
         net[label] = (wall - touch) / n
+        # a fresh allocation's faults vary from one to the next on this VM by more than a
+        # run costs beside them (the 1000 Hz in-memory run): no figure then, rather than a
+        # negative one
+        less = f"{net[label] * 1e9:7.0f} ns" if net[label] > 0 else f"{'n/a':>10}"
         print(f"  {label:>18} {n:9d} {wall * 1e3:8.1f} ms {touch * 1e3:8.1f} ms "
-              f"{wall / traj.time_s[-1] * 1e6:7.1f} us {wall / n * 1e9:7.0f} ns "
-              f"{net[label] * 1e9:7.0f} ns")
+              f"{wall / traj.time_s[-1] * 1e6:7.1f} us {wall / n * 1e9:7.0f} ns {less}")
     print(f"  {'release altitude':>18} {'descent':>9} {'wall':>10} {'':>11} {'per sim. s':>10}")
     for km in (10.0, 20.0, 40.0, 80.0):
         case = chuteviz.load_case("pitch-10", {"initial.altitude_m": km * 1e3})
