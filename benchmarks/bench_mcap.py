@@ -309,6 +309,12 @@ def main() -> int:
         good = ratio <= target
         ok &= good
         print(f"{label:<36} {ratio:5.2f}  target <= {target:g}: {'PASS' if good else 'FAIL'}")
+    # proposed where the issue's own cannot be met on one thread (see writer.py): streaming
+    # while integrating, with its crash window of one chunk, costs no more than simulating
+    # and writing the finished run
+    ratio = m["sim_o"] / (m["sim"] + m["writer"])
+    print(f"{'simulate -o / (simulation + writer)':<36} {ratio:5.2f}  proposed <= 1.1: "
+          f"{'PASS' if ratio <= 1.1 else 'FAIL'}")
     shutil.rmtree(tmp)
     return 0 if ok else 1
 
