@@ -921,9 +921,9 @@ def no_samples_error(s: Scan) -> McapError:
     """The error for a log whose channels hold no sample (a run stopped in its first
     segment, or one that failed before it): why, from the file."""
     run = s.metadata.get("run", {})
-    ended = run.get("error") or run.get("termination") or "no reason recorded"
+    reason = run.get("error") or run.get("termination") or "no reason recorded"
     why = (f"it is cut short before its first chunk ({s.problem})" if not s.ended else
-           f"the run wrote none ({ended})")
+           f"the run wrote none ({reason})")
     return McapError(f"{s.path}: the log holds no samples: {why}; 'chuteviz info' shows what "
                      "it does hold")
 

@@ -22,8 +22,9 @@ Chunks are made on the caller's thread. Tried on a 2-vCPU VM (pitch-10 ``simulat
 * whole chunks made on either thread and written in turn (at most two chunks in flight: the
   crash window above, doubled): 277-344 ms, as each thread waits on the other's write;
 * one compiled call per chunk (encoding, CRC-32 and LZ4 by address, the same bytes):
-  148-162 ms against 144-168 ms, paired. Batches of 64 chunks per call cut ``write_mcap``
-  of a run in memory by 10-25 %, and by 15-30 % with every other batch on a second thread.
+  148-162 ms against 144-168 ms, 5 paired rounds. Batches of 64 chunks per call cut
+  ``write_mcap`` of a run in memory by 6-31 %, and by 12-36 % with every other batch on a
+  second thread (the GIL released around the ahead-of-time calls); not kept for that.
 
 Batches would overlap in a live run too, but they would widen the crash window to a batch.
 """
