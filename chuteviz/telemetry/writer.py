@@ -24,7 +24,8 @@ Chunks are made on the caller's thread. Tried on a 2-vCPU VM (pitch-10 ``simulat
 * one compiled call per chunk (encoding, CRC-32 and LZ4 by address, the same bytes):
   148-162 ms against 144-168 ms, 5 paired rounds. Batches of 64 chunks per call cut
   ``write_mcap`` of a run in memory by 6-31 %, and by 12-36 % with every other batch on a
-  second thread (the GIL released around the ahead-of-time calls); not kept for that.
+  second thread (the GIL released around the ahead-of-time calls). Not kept: the live run
+  gains nothing, for C functions called by address and a patched pycc.
 
 Batches would overlap in a live run too, but they would widen the crash window to a batch.
 """
