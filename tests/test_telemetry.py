@@ -247,7 +247,8 @@ def test_a_log_cut_before_its_first_chunk_is_refused_in_one_line(tmp_path, run):
     """Where a run stopped in its first simulated second leaves its log: cut after the magic
     bytes, after the channels and attachments (between two records), and inside the first
     chunk. Reading it says in one line that it holds nothing and why; every command that
-    needs samples exits non-zero with that line, no traceback; info says TRUNCATED and why."""
+    needs samples exits non-zero with that line, no traceback; info says TRUNCATED and why;
+    view leaves it out of several logs, with a warning."""
     from mcap.reader import make_reader
 
     from chuteviz.telemetry.export import table
@@ -275,6 +276,11 @@ def test_a_log_cut_before_its_first_chunk_is_refused_in_one_line(tmp_path, run):
         assert r.returncode != 0 and "Traceback" not in r.stderr, r.stderr
         assert len(r.stderr.strip().splitlines()) == 1 and "holds no samples" in r.stderr, r.stderr
     assert not (tmp_path / "x.csv").exists() and not (tmp_path / "x.rrd").exists()
+    # beside a log that has samples, the viewer leaves it out and says so
+    r = cli("view", str(path), str(middle), str(tmp_path / "cut8.mcap"), "-o",
+            str(tmp_path / "x.rrd"))
+    assert r.returncode == 0 and (tmp_path / "x.rrd").is_file(), r.stderr
+    assert r.stderr.count("(left out)") == 2 and "Traceback" not in r.stderr, r.stderr
 
 
 @pytest.mark.cli

@@ -30,6 +30,11 @@ class McapError(ChutevizError):
     """The file is not a readable chuteviz MCAP log."""
 
 
+class EmptyLogError(McapError):
+    """The log holds no samples: it was cut short before its first chunk, or its run wrote
+    none (:func:`no_samples_error`)."""
+
+
 @dataclass
 class _Chan:
     id: int
@@ -910,22 +915,22 @@ def read_log(path: str | Path) -> Log:
     if not any(t in topics for t in (c.topic for c in chm.CHANNELS)):
         found = ", ".join(sorted(c.topic for c in s.channels.values())) or "none"
         if not s.ended and not s.channels:
-            raise McapError(f"{s.path}: the file is cut short before its channels were "
-                            f"written ({s.problem}): it holds no telemetry; the run was "
-                            "stopped as it started")
+            raise EmptyLogError(f"{s.path}: the file is cut short before its channels were "
+                                f"written ({s.problem}): it holds no telemetry; the run was "
+                                "stopped as it started")
         raise McapError(f"{s.path}: no chuteviz telemetry in this file (topics: {found})")
     return Log(s, topics)
 
 
-def no_samples_error(s: Scan) -> McapError:
+def no_samples_error(s: Scan) -> EmptyLogError:
     """The error for a log whose channels hold no sample (a run stopped in its first
     segment, or one that failed before it): why, from the file."""
     run = s.metadata.get("run", {})
     reason = run.get("error") or run.get("termination") or "no reason recorded"
     why = (f"it is cut short before its first chunk ({s.problem})" if not s.ended else
            f"the run wrote none ({reason})")
-    return McapError(f"{s.path}: the log holds no samples: {why}; 'chuteviz info' shows what "
-                     "it does hold")
+    return EmptyLogError(f"{s.path}: the log holds no samples: {why}; 'chuteviz info' shows "
+                         "what it does hold")
 
 
 def _common_samples(log: Log) -> int:

@@ -53,21 +53,37 @@ SWEEP_3D_MAX = 8   # systems a sweep's System view shows side by side
 SWEEP_SCALE = ((110, 60, 150), (70, 110, 180), (40, 160, 160), (110, 200, 100), (250, 230, 60))
 
 
-def load_runs(paths: Sequence[str | Path]) -> list[Trajectory]:
-    """Trajectories from MCAP logs, or from every ``*.mcap`` in a folder (a sweep's output)."""
-    from chuteviz.telemetry import read_mcap
+def load_runs(paths: Sequence[str | Path], *,
+              skipped: list[str] | None = None) -> list[Trajectory]:
+    """Trajectories from MCAP logs, or from every ``*.mcap`` in a folder (a sweep's output).
 
-    trajs = []
+    A log that holds no samples (a run stopped in its first simulated second) is left out
+    when another log has some, and its one-line reason appended to ``skipped``; with no
+    samples in any log, the first one's error is raised."""
+    from chuteviz.telemetry import read_mcap
+    from chuteviz.telemetry.reader import EmptyLogError
+
+    files = []
     for p in map(Path, paths):
         if p.is_dir():
             logs = sorted(p.rglob("*.mcap"))
             if not logs:
                 raise ChutevizError(f"{p}: no .mcap logs in this folder")
-            trajs += [read_mcap(f) for f in logs]
+            files += logs
         elif p.suffix.lower() == ".mcap" or p.is_file():
-            trajs.append(read_mcap(p))
+            files.append(p)
         else:
             raise ChutevizError(f"{p}: no such file")
+    trajs, empty = [], []
+    for f in files:
+        try:
+            trajs.append(read_mcap(f))
+        except EmptyLogError as e:
+            empty.append(e)
+    if empty and not trajs:
+        raise empty[0]
+    if skipped is not None:
+        skipped += [f"{e} (left out)" for e in empty]
     return trajs
 
 
@@ -290,7 +306,7 @@ class ReplayResult:
     url: str | None = None
     message: str = ""
     stream: rr.RecordingStream | None = None
-    warnings: tuple[str, ...] = ()   # one line per damaged or truncated input log
+    warnings: tuple[str, ...] = ()   # a line per damaged, truncated or left-out log
     process: object = None           # the web viewer's process (serve_web)
 
     def close(self) -> None:
@@ -323,12 +339,15 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
     """
     trajs = [x if isinstance(x, Trajectory) else None for x in inputs]
     paths = [x for x in inputs if not isinstance(x, Trajectory)]
-    trajs = [t for t in trajs if t is not None] + (load_runs(paths) if paths else [])
+    left_out: list[str] = []
+    trajs = [t for t in trajs if t is not None] + (load_runs(paths, skipped=left_out)
+                                                   if paths else [])
     recons = [load_reconstruction(p) for p in overlays]
     sc = scene(trajs, recons)
     from chuteviz.telemetry import damage_summary
 
-    result = ReplayResult(warnings=tuple(w for w in map(damage_summary, trajs) if w))
+    result = ReplayResult(warnings=tuple(left_out) + tuple(w for w in map(damage_summary, trajs)
+                                                           if w))
     if output is not None or screenshot is not None:
         claim([p for p in (output, screenshot) if p is not None], overwrite=overwrite)
 
