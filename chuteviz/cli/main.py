@@ -23,6 +23,11 @@ EXIT_DAMAGED = 4
 NO_FIGURES = "  no figures: matplotlib is not installed (pip install -e '.[plots]')"
 
 
+def _count(n: int, noun: str) -> str:
+    """``n`` and ``noun``, plural unless n is 1."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def cmd_cases(args) -> int:
     names = preset_names()
     width = max(len(n) for n in names)
@@ -203,8 +208,11 @@ def cmd_sweep(args) -> int:
     workers = args.workers or available_cpus()
     if args.dask:
         _warn_dask(args.dask)
-    where = f"Dask scheduler {args.dask}" if args.dask else f"{workers} local worker(s)"
-    print(f"{spec.name}: {spec.n_cases} cases on {where} -> {args.output}", flush=True)
+    workers = min(workers, max(spec.n_cases, 1))   # no idle worker started
+    where = f"Dask scheduler {args.dask}" if args.dask else \
+        f"{workers} local worker{'s' if workers != 1 else ''}"
+    print(f"{spec.name}: {_count(spec.n_cases, 'case')} on {where} -> {args.output}",
+          flush=True)
     compile_kernels()
     try:
         res = run_sweep(spec, args.output, workers=workers, dask=args.dask,
@@ -219,7 +227,7 @@ def cmd_sweep(args) -> int:
     if len(res.warnings) > 5:
         print(f"warning: ... {len(res.warnings) - 5} more journal lines skipped", file=sys.stderr)
     earlier = len(res.rows) - res.ran
-    print(f"  {len(res.rows)} cases ({res.ran} run now in {res.wall_time_s:.1f} s"
+    print(f"  {_count(len(res.rows), 'case')} ({res.ran} run now in {res.wall_time_s:.1f} s"
           + (f", {earlier} from an earlier run" if earlier else "") + f"), "
           f"{len(res.failed)} failed")
     for r in res.failed[:5]:
