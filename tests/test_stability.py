@@ -182,7 +182,11 @@ def _run(*args):
 @pytest.mark.cli
 @pytest.mark.parametrize("args,words", [
     (["--map", "equations=1:2:3", "payload.mass_kg=400:3000:3"], "equations: not a numeric key"),
-    (["--map", "payload.mass_kg=400:3000:0", "canopy.diameter_m=20:40:3"], "N >= 1"),
+    (["--map", "payload.mass_kg=400:3000:0", "canopy.diameter_m=20:40:3"], "N >= 2"),
+    (["--map", "payload.mass_kg=400:3000:1", "canopy.diameter_m=20:40:3"], "at least 2 distinct"),
+    (["--map", "payload.mass_kg=400:400:3", "canopy.diameter_m=20:40:3"], "at least 2 distinct"),
+    (["--map", "payload.mass_kg=800,400,1200", "canopy.diameter_m=20:40:3"],
+     "increasing or decreasing"),
     (["--map", "payload.mas_kg=400:3000:3", "canopy.diameter_m=20:40:3"], "unknown key"),
     (["--map", "payload.mass_kg=-400:3000:3", "canopy.diameter_m=20:40:3"], "must be > 0"),
     (["--map", "payload.mass_kg", "canopy.diameter_m=20:40:3"], "KEY=START:STOP:N"),
@@ -243,6 +247,17 @@ def test_cli_profile_outputs(tmp_path):
     schema = str(RrdReader(str(out / "stability.rrd")).store().schema())
     assert "/runs/pitch-10/damping/pitch_pendulum_zeta" in schema
     assert "/runs/pitch-10/damping/zero" in schema
+
+
+@pytest.mark.cli
+def test_cli_map_without_an_output_folder_prints_its_summary():
+    """Without -o the map is computed and summarised, and nothing is written (it used to
+    end in a traceback after the summary)."""
+    r = _run("stability", "baseline", "--map", "canopy.trailing_distance_m=40:80:2",
+             "payload.mass_kg=1000:1600:2", "--workers", "1")
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert "stability map canopy.trailing_distance_m x payload.mass_kg, 4 cells" in r.stdout
+    assert "unstable cells:" in r.stdout and "wrote" not in r.stdout
 
 
 @pytest.mark.cli

@@ -625,8 +625,21 @@ def modes(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -> ModePr
 
 @dataclass(frozen=True)
 class MapAxis:
+    """One axis of a stability map: a case key and its values, at least two, finite, in
+    increasing or decreasing order (the map's figure contours over them)."""
+
     key: str
     values: np.ndarray
+
+    def __post_init__(self):
+        v = np.asarray(self.values, dtype=np.float64)
+        d = np.diff(v)
+        if v.ndim != 1 or v.size < 2 or not np.all(np.isfinite(v)) or \
+                not (np.all(d > 0) or np.all(d < 0)):
+            raise CaseError(self.key, "a map axis needs at least 2 distinct finite values in "
+                                      "increasing or decreasing order (to fix the key at one "
+                                      "value, use --set instead)")
+        object.__setattr__(self, "values", v)
 
 
 @dataclass(frozen=True, eq=False)

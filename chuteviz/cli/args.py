@@ -40,10 +40,13 @@ def map_axis(text: str) -> "MapAxis":
             raise ValueError
     except ValueError:
         raise ChutevizError(f"--map {key}: {spec!r} is not START:STOP:N with numbers and "
-                            "N >= 1 (or a comma-separated list of numbers)") from None
+                            "N >= 2 (or a comma-separated list of numbers)") from None
     if values.size == 0:
         raise ChutevizError(f"--map {key}: the range is empty")
-    return MapAxis(key, values)
+    try:
+        return MapAxis(key, values)
+    except ChutevizError as e:
+        raise ChutevizError(f"--map {e}: {spec!r}") from None
 
 
 def finite(text: str, flag: str, low: float | None = None, positive: bool = False) -> float:

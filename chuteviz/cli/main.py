@@ -278,8 +278,8 @@ def cmd_stability(args) -> int:
         if args.output:
             files = sa.write_map_outputs(smap, args.output, overwrite=args.force, elapsed_s=wall)
             print(f"  wrote {', '.join(p.name for p in files.values())} to {args.output}")
-        if "figure" not in files:
-            print(NO_FIGURES)
+            if "figure" not in files:
+                print(NO_FIGURES)
         return 0
     if args.band_km:
         raise ChutevizError("--band-km applies to --map")
