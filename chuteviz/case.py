@@ -251,8 +251,9 @@ class WindSpec:
 class ResonanceSpec:
     """Vortex-shedding resonance analysis and the optional shedding force (seed Section IV)."""
 
-    strouhal: float = _spec(0.17, _positive(""),
-                            "canopy Strouhal number St on d_p (seed IV.B, citing Shen & Cockrell)")
+    strouhal: float = _spec(0.17, _in_range(0.0, 1.0, lo_open=True),
+                            "canopy Strouhal number St on d_p (seed IV.B, citing Shen & Cockrell);"
+                            " bluff-body wakes shed at about 0.1-0.3, so (0, 1] is allowed")
     natural_frequency: str = _spec("seed-iv", _one_of(NATURAL_FREQUENCY_MODELS),
                                    "f_n the margin uses: seed-iv (IV.B formulas), 5dof (the "
                                    "IV.B formula with the 5-DOF mass properties) or linear "

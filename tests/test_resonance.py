@@ -255,7 +255,11 @@ def test_a_truncated_log_is_analysed_as_partial(tmp_path):
 @pytest.mark.parametrize("args,words", [
     (["resonance", "msl-mars", "--strouhal", "0"], "--strouhal: must be > 0"),
     (["resonance", "msl-mars", "--strouhal", "-0.1"], "--strouhal: must be > 0"),
-    (["resonance", "msl-mars", "--set", "resonance.strouhal=0"], "resonance.strouhal: must be > 0"),
+    (["resonance", "msl-mars", "--set", "resonance.strouhal=0"],
+     "resonance.strouhal: must be in (0, 1]"),
+    (["resonance", "msl-mars", "--set", "resonance.strouhal=17"],
+     "resonance.strouhal: must be in (0, 1]"),
+    (["resonance", "msl-mars", "--strouhal", "17"], "--strouhal: must be in (0, 1]"),
     (["resonance", "msl-mars", "--set", "canopy.projected_diameter_ratio=1.3"],
      "canopy.projected_diameter_ratio: must be in (0, 1]"),
     (["resonance", "msl-mars", "--set", "canopy.projected_diameter_ratio=0"],

@@ -139,7 +139,9 @@ def cmd_resonance(args) -> int:
     if args.strouhal is not None:
         from chuteviz.cli import args as cli_args
 
-        cli_args.finite(str(args.strouhal), "--strouhal", positive=True)
+        if cli_args.finite(str(args.strouhal), "--strouhal", positive=True) > 1.0:
+            raise ChutevizError(f"--strouhal: must be in (0, 1] (got {args.strouhal:g}); "
+                                "parachute wakes shed at St of about 0.1-0.3 (seed IV.B)")
     if args.band and any(not b > 0 for b in args.band):
         raise ChutevizError(f"--band: thresholds must be > 0 % (got "
                             f"{', '.join(f'{b:g}' for b in args.band)})")
