@@ -73,6 +73,8 @@ def inputs(d: Path) -> list[tuple[str, list[str], str]]:
         ("CLI arguments", ["stability", "baseline", "--altitudes-km", "0:80:1e12"],
          "more than"),
         ("CLI arguments", ["view", log, "--at", "nan", "--screenshot", d / "x.png"], "finite"),
+        ("CLI arguments", ["view", log, "--at", "1e9", "--screenshot", d / "y.png"],
+         "after the end of every run"),
         ("CLI arguments", ["resonance", "pitch-10", "--strouhal", "inf"], "finite"),
         ("CLI arguments", ["stability", "baseline", "--map", "payload.mass_kg=1000:1600:3",
                            "canopy.trailing_distance_m=40:80:3", "--workers", "0"],

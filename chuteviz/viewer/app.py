@@ -343,6 +343,12 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
     trajs = [t for t in trajs if t is not None] + (load_runs(paths, skipped=left_out)
                                                    if paths else [])
     recons = [load_reconstruction(p) for p in overlays]
+    if at_time_s is not None and trajs:
+        end = max(float(t.time_s[-1]) for t in trajs)
+        if at_time_s > end:   # before anything is written
+            raise ChutevizError(f"the time asked for ({at_time_s:g} s) is after the end of "
+                                f"every run (the longest ends at {end:.1f} s); give a time "
+                                "within it")
     sc = scene(trajs, recons)
     from chuteviz.telemetry import damage_summary
 
