@@ -266,6 +266,25 @@ def test_bad_sweep_file_gives_one_line(tmp_path, text, words):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.cli
+def test_a_sweep_whose_every_case_fails_exits_2_with_one_line(tmp_path):
+    """Dispersions that draw only negative masses: every case fails its case check. The
+    results, summary and journal are written, no figures (nothing to draw), and the command
+    ends with one error line naming the first failure, exit 2 (a partial failure stays 0)."""
+    path = _write(tmp_path, 'base = "baseline"\n[monte_carlo]\nn = 2\n'
+                            '[monte_carlo.dispersions]\n"payload.mass_kg" = '
+                            '{ distribution = "uniform", low = -2000.0, high = -1000.0 }\n')
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "chuteviz", "sweep", str(path), "-o", str(out),
+                        "--workers", "1"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    errors = [ln for ln in r.stderr.splitlines() if ln.startswith("chuteviz: error:")]
+    assert len(errors) == 1 and "every case failed" in errors[0] and "must be > 0" in errors[0]
+    assert "2 cases (2 run now" in r.stdout and "2 failed" in r.stdout
+    assert (out / "results.csv").is_file() and (out / "summary.md").is_file()
+    assert not list(out.glob("*.png"))
+
+
 def test_every_example_sweep_file_loads():
     files = sorted((REPO / "examples" / "sweeps").glob("*.toml"))
     names = {f.stem for f in files}

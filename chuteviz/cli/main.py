@@ -238,6 +238,9 @@ def cmd_sweep(args) -> int:
         print(f"  ... {len(res.failed) - 5} more failures in results.csv")
     names = ", ".join(p.name for p in res.files.values())
     print(f"  wrote {names}")
+    if res.rows and len(res.failed) == len(res.rows):
+        raise ChutevizError(f"every case failed (the first: {res.failed[0]['error']}); the "
+                            f"journal and results.csv in {args.output} list them all")
     return 0
 
 

@@ -412,7 +412,9 @@ def write_outputs(spec: SweepSpec, rows: list[dict], out_dir: str | Path) -> dic
             "seed": str(spec.seed), "cases": str(len(rows))}
     if write_parquet(out / "results.parquet", header, body, meta):
         files["parquet"] = out / "results.parquet"
-    figs = grid_figures(spec, rows, out) + monte_carlo_figures(spec, rows, out)
+    figs = []   # with no case that ran, there is nothing to draw (summary.md says why)
+    if any(r["status"] == "ok" for r in rows):
+        figs = grid_figures(spec, rows, out) + monte_carlo_figures(spec, rows, out)
     for f in figs:
         files[f.stem] = f
     files["summary"] = out / "summary.md"
