@@ -633,12 +633,12 @@ class MapAxis:
 
     def __post_init__(self):
         v = np.asarray(self.values, dtype=np.float64)
-        d = np.diff(v)
+        d = np.diff(v) if v.ndim == 1 else np.zeros(1)
         if v.ndim != 1 or v.size < 2 or not np.all(np.isfinite(v)) or \
                 not (np.all(d > 0) or np.all(d < 0)):
             raise CaseError(self.key, "a map axis needs at least 2 distinct finite values in "
-                                      "increasing or decreasing order (to fix the key at one "
-                                      "value, use --set instead)")
+                                      "increasing or decreasing order (to hold the key at one "
+                                      "value, set it in the case instead)")
         object.__setattr__(self, "values", v)
 
 
