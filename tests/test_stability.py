@@ -285,6 +285,21 @@ def test_a_grid_that_ends_inside_a_band_prints_numbers(tmp_path):
     assert "least damping 10-0 km: zeta = " in r.stdout
 
 
+def test_a_neutral_mode_is_reported_by_its_bound_not_its_round_off():
+    """coning-trim15's cone is neutral: its least damping ratio is the eigen-solver's
+    round-off (about -5e-12 at 10 km). The verdict gives the bound |zeta| < 0.001, never the
+    digits (it printed "zeta = -0.000" and "-4.6e-12")."""
+    from chuteviz.reports.stability import NEUTRAL_ZETA, verdict
+
+    profile = st.modes(load_case("coning-trim15"), np.array([0.0, 5e3, 10e3]))
+    assert abs(float(np.nanmin(profile.min_damping_ratio))) < NEUTRAL_ZETA
+    lines = verdict(profile)
+    text = "\n".join(lines)
+    assert lines[1].startswith("NEUTRAL:") and "|zeta| < 0.001" in lines[1], text
+    assert "least damping 10-0 km: |zeta| < 0.001 (" in text and "neutral)" in text, text
+    assert "e-" not in text and "-0.000" not in text, text
+
+
 @pytest.mark.cli
 def test_example_script_runs():
     r = subprocess.run([sys.executable, "examples/linear_modes.py"], cwd=REPO,

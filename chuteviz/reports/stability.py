@@ -61,9 +61,11 @@ def verdict(profile: st.ModeProfile) -> list[str]:
     zmin = float(np.nanmin(profile.min_damping_ratio))
     if math.isnan(cross) and zmin < NEUTRAL_ZETA:
         k = int(np.nanargmin(profile.min_damping_ratio))
-        lines.append("NEUTRAL: no eigenvalue grows, but the least damped mode has zeta = "
-                     f"{zmin:.1e} (at {profile.altitude_m[k] / 1e3:.0f} km): a disturbance "
-                     "there neither grows nor dies out")
+        shown = f"|zeta| < {NEUTRAL_ZETA:g}" if abs(zmin) < NEUTRAL_ZETA else \
+            f"zeta = {zmin:.3f}"
+        lines.append(f"NEUTRAL: no eigenvalue grows, but the least damped mode has {shown} "
+                     f"(at {profile.altitude_m[k] / 1e3:.0f} km): a disturbance there neither "
+                     "grows nor dies out")
     elif math.isnan(cross):
         lines.append("stable at every altitude from "
                      f"{profile.altitude_m.max() / 1e3:.0f} km to the ground: no eigenvalue "
@@ -89,9 +91,11 @@ def verdict(profile: st.ModeProfile) -> list[str]:
     for label, z, h, name in _band_summary(profile):
         if not math.isfinite(z):
             continue   # the band lies outside this case's altitudes
+        # below NEUTRAL_ZETA the digits are the eigen-solver's round-off (-4.6e-12 for
+        # coning-trim15's cone), not a damping: the bound is what is known
         neutral = ", neutral" if abs(z) < NEUTRAL_ZETA else ""
-        lines.append(f"least damping {label}: zeta = {z:.3f} ({name}, at {h / 1e3:.1f} km"
-                     f"{neutral})")
+        shown = f"|zeta| < {NEUTRAL_ZETA:g}" if neutral else f"zeta = {z:.3f}"
+        lines.append(f"least damping {label}: {shown} ({name}, at {h / 1e3:.1f} km{neutral})")
     return lines
 
 
