@@ -172,6 +172,33 @@ def test_a_lost_dask_scheduler_is_named_as_such():
     assert "needs chuteviz installed" in install
 
 
+def test_ctrl_c_in_a_weakref_callback_still_ends_the_command_quietly():
+    """A Ctrl-C that lands in a weakref callback (numba's type cache has them while it
+    loads) is one Python prints as "Exception ignored ... Traceback" and then forgets. The
+    command raises it again in its main thread: exit 130 with its one line. Made certain
+    here by a callback that raises KeyboardInterrupt itself."""
+    code = """
+import importlib, sys, time, weakref
+from chuteviz.cli import main
+cli = importlib.import_module("chuteviz.cli.main")
+def run(argv):
+    class X:
+        pass
+    def interrupted(_):
+        raise KeyboardInterrupt
+    x = X()
+    ref = weakref.ref(x, interrupted)
+    del x
+    time.sleep(10)
+    return 0
+cli.main = run
+sys.exit(main(["cases"]))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO,
+                       timeout=60)
+    assert r.returncode == 130 and r.stderr == "chuteviz: interrupted\n", r.stderr
+
+
 @pytest.mark.skipif(sys.platform != "linux", reason="signals and timing of a Linux start-up")
 def test_ctrl_c_while_the_cli_loads_is_quiet():
     import signal
