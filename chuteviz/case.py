@@ -247,11 +247,16 @@ class WindSpec:
     turbulence: TurbulenceSpec = field(default_factory=TurbulenceSpec)
 
 
+#: The largest Strouhal number a case or ``--strouhal`` may give: bluff-body wakes shed at
+#: about 0.1-0.3 (a larger value is most likely a percent typed as a fraction).
+STROUHAL_MAX = 1.0
+
+
 @dataclass(frozen=True)
 class ResonanceSpec:
     """Vortex-shedding resonance analysis and the optional shedding force (seed Section IV)."""
 
-    strouhal: float = _spec(0.17, _in_range(0.0, 1.0, lo_open=True),
+    strouhal: float = _spec(0.17, _in_range(0.0, STROUHAL_MAX, lo_open=True),
                             "canopy Strouhal number St on d_p (seed IV.B, citing Shen & Cockrell);"
                             " bluff-body wakes shed at about 0.1-0.3, so (0, 1] is allowed")
     natural_frequency: str = _spec("seed-iv", _one_of(NATURAL_FREQUENCY_MODELS),

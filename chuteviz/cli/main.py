@@ -13,7 +13,7 @@ import time
 from typing import Sequence
 
 from chuteviz import __version__
-from chuteviz.case import EQUATION_FORMS, load_case, preset_names
+from chuteviz.case import EQUATION_FORMS, STROUHAL_MAX, load_case, preset_names
 from chuteviz.cli.format import ProgressPrinter, compile_kernels, format_summary
 from chuteviz.errors import ChutevizError, OutputExistsError
 
@@ -139,9 +139,10 @@ def cmd_resonance(args) -> int:
     if args.strouhal is not None:
         from chuteviz.cli import args as cli_args
 
-        if cli_args.finite(str(args.strouhal), "--strouhal", positive=True) > 1.0:
-            raise ChutevizError(f"--strouhal: must be in (0, 1] (got {args.strouhal:g}); "
-                                "parachute wakes shed at St of about 0.1-0.3 (seed IV.B)")
+        if cli_args.finite(str(args.strouhal), "--strouhal", positive=True) > STROUHAL_MAX:
+            raise ChutevizError(f"--strouhal: must be in (0, {STROUHAL_MAX:g}] (got "
+                                f"{args.strouhal:g}); parachute wakes shed at St of about "
+                                "0.1-0.3 (seed IV.B)")
     if args.band and any(not b > 0 for b in args.band):
         raise ChutevizError(f"--band: thresholds must be > 0 % (got "
                             f"{', '.join(f'{b:g}' for b in args.band)})")
@@ -211,8 +212,7 @@ def cmd_sweep(args) -> int:
     if args.dask:
         _warn_dask(args.dask)
     workers = min(workers, max(spec.n_cases, 1))   # no idle worker started
-    where = f"Dask scheduler {args.dask}" if args.dask else \
-        f"{workers} local worker{'s' if workers != 1 else ''}"
+    where = f"Dask scheduler {args.dask}" if args.dask else _count(workers, "local worker")
     print(f"{spec.name}: {_count(spec.n_cases, 'case')} on {where} -> {args.output}",
           flush=True)
     compile_kernels()

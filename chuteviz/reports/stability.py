@@ -61,9 +61,7 @@ def verdict(profile: st.ModeProfile) -> list[str]:
     zmin = float(np.nanmin(profile.min_damping_ratio))
     if math.isnan(cross) and zmin < NEUTRAL_ZETA:
         k = int(np.nanargmin(profile.min_damping_ratio))
-        shown = f"|zeta| < {NEUTRAL_ZETA:g}" if abs(zmin) < NEUTRAL_ZETA else \
-            f"zeta = {zmin:.3f}"
-        lines.append(f"NEUTRAL: no eigenvalue grows, but the least damped mode has {shown} "
+        lines.append(f"NEUTRAL: no eigenvalue grows, but the least damped mode has {_zeta(zmin)} "
                      f"(at {profile.altitude_m[k] / 1e3:.0f} km): a disturbance there neither "
                      "grows nor dies out")
     elif math.isnan(cross):
@@ -91,12 +89,17 @@ def verdict(profile: st.ModeProfile) -> list[str]:
     for label, z, h, name in _band_summary(profile):
         if not math.isfinite(z):
             continue   # the band lies outside this case's altitudes
-        # below NEUTRAL_ZETA the digits are the eigen-solver's round-off (-4.6e-12 for
-        # coning-trim15's cone), not a damping: the bound is what is known
         neutral = ", neutral" if abs(z) < NEUTRAL_ZETA else ""
-        shown = f"|zeta| < {NEUTRAL_ZETA:g}" if neutral else f"zeta = {z:.3f}"
-        lines.append(f"least damping {label}: {shown} ({name}, at {h / 1e3:.1f} km{neutral})")
+        lines.append(f"least damping {label}: {_zeta(z)} ({name}, at {h / 1e3:.1f} km"
+                     f"{neutral})")
     return lines
+
+
+def _zeta(z: float) -> str:
+    """A least damping ratio as the verdict prints it. Below NEUTRAL_ZETA its digits are the
+    eigen-solver's round-off (-4.6e-12 for coning-trim15's cone), not a damping: the bound
+    is what is known."""
+    return f"|zeta| < {NEUTRAL_ZETA:g}" if abs(z) < NEUTRAL_ZETA else f"zeta = {z:.3f}"
 
 
 def profile_figure(profile: st.ModeProfile, ivb_fn: np.ndarray, out: Path) -> Path | None:

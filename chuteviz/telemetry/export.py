@@ -9,7 +9,7 @@ import numpy as np
 from chuteviz.errors import ChutevizError
 from chuteviz.outputs import atomic, claim
 from chuteviz.telemetry import channels as chm
-from chuteviz.telemetry.reader import McapError, no_samples_error, read_log
+from chuteviz.telemetry.reader import McapError, common_samples, read_log
 
 
 def table(path: str | Path) -> dict[str, np.ndarray]:
@@ -20,10 +20,7 @@ def table(path: str | Path) -> dict[str, np.ndarray]:
     log = read_log(path)
     topics = log.topics
     custom = [c for c in chm.CHANNELS if c.topic in topics]
-    n = min([len(topics[c.topic]["t_s"]) for c in custom]
-            + ([len(topics[chm.TF_TOPIC]["log_time_ns"])] if chm.TF_TOPIC in topics else []))
-    if n == 0:
-        raise no_samples_error(log.scan)
+    n = common_samples(log)
     t = topics[custom[0].topic]["t_s"][:n]
     out: dict[str, np.ndarray] = {"t_s": t}
     for c in custom:

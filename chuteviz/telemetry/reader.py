@@ -32,7 +32,7 @@ class McapError(ChutevizError):
 
 class EmptyLogError(McapError):
     """The log holds no samples: it was cut short before its first chunk, or its run wrote
-    none (:func:`no_samples_error`)."""
+    none (:func:`_no_samples_error`)."""
 
 
 @dataclass
@@ -922,7 +922,7 @@ def read_log(path: str | Path) -> Log:
     return Log(s, topics)
 
 
-def no_samples_error(s: Scan) -> EmptyLogError:
+def _no_samples_error(s: Scan) -> EmptyLogError:
     """The error for a log whose channels hold no sample (a run stopped in its first
     segment, or one that failed before it): why, from the file."""
     run = s.metadata.get("run", {})
@@ -933,12 +933,15 @@ def no_samples_error(s: Scan) -> EmptyLogError:
                          "what it does hold")
 
 
-def _common_samples(log: Log) -> int:
+def common_samples(log: Log) -> int:
     """Samples present on every channel (a truncated file ends on a chunk boundary, so
-    all channels normally agree; a foreign file may not)."""
+    all channels normally agree; a foreign file may not). Raises :class:`EmptyLogError`
+    (:func:`_no_samples_error`) if that is none."""
     n = [len(v["t_s"]) for k, v in log.topics.items() if k != chm.TF_TOPIC]
     if chm.TF_TOPIC in log.topics:
         n.append(len(log.topics[chm.TF_TOPIC]["log_time_ns"]))
+    if min(n) == 0:
+        raise _no_samples_error(log.scan)
     return min(n)
 
 
@@ -1033,9 +1036,7 @@ def read_mcap(path: str | Path) -> Trajectory:
     if missing:
         raise McapError(f"{s.path}: cannot rebuild a trajectory without {', '.join(missing)}; "
                         "use 'chuteviz export' for the channels it has")
-    n = _common_samples(log)
-    if n == 0:
-        raise no_samples_error(s)
+    n = common_samples(log)
     # the columns are rows of the decoder's arrays (contiguous views, not copies: at
     # 1000 Hz a copy of every column was a third of the read); they are handed over, as
     # nothing else keeps the log
