@@ -43,6 +43,8 @@ def _files(d: Path) -> dict[str, Path]:
                                         b"settle_threshold_deg_s = -1.0\n")
     put("empty.mcap", b"")
     put("ok.toml", sweep + b'[grid]\n"payload.mass_kg" = [1000.0]\n')
+    put("mc-copies.toml", sweep + b"[monte_carlo]\nn = 10\n")
+    put("thrust.csv", b"# source: test\nalpha_deg,c_t,c_n\n0,-0.6,0\n180,0.6,0\n")
     (d / "folder.csv").mkdir()
     put("binary.toml", bytes(range(256)))
     return f
@@ -64,6 +66,10 @@ def inputs(d: Path) -> list[tuple[str, list[str], str]]:
         ("case and sweep files", ["sweep", f["mean-nan.toml"], "-o", d / "o6"], "finite"),
         ("case and sweep files", ["sweep", f["n-huge.toml"], "-o", d / "o7"], "more than"),
         ("case and sweep files", ["sweep", f["metric-negative.toml"], "-o", d / "o8"], "> 0"),
+        ("case and sweep files", ["sweep", f["mc-copies.toml"], "-o", d / "o10"],
+         "identical runs"),
+        ("case values", ["simulate", "baseline", "--set", f"canopy.aero={f['thrust.csv']}"],
+         "must be > 0"),
         ("case values", ["simulate", "baseline", "--set", "canopy.diameter_m=1e300"],
          "beyond any physical"),
         ("case values", ["simulate", "baseline", "--set", "solver.output_rate_hz=1e14"],
@@ -82,6 +88,9 @@ def inputs(d: Path) -> list[tuple[str, list[str], str]]:
         ("CLI arguments", ["sweep", f["ok.toml"], "-o", d / "o9", "--dask", "not-an-address"],
          "not a Dask address"),
         ("CLI arguments", ["view", log, "--connect", "not a url"], "expected rerun+http"),
+        ("CLI arguments", ["view", log, "-o", d / "picture.png"], "use --screenshot"),
+        ("CLI arguments", ["stability", "baseline", "--map", "payload.mass_kg=1000:1600:3",
+                           "initial.pitch_deg=0:20:3"], "do not depend on it"),
         ("hangs", ["simulate", "baseline", "--connect", "rerun+http://127.0.0.1:1/proxy"],
          "no viewer answers"),
         ("hangs", ["view", log, "--connect", "rerun+http://127.0.0.1:1/proxy"],

@@ -181,7 +181,8 @@ class InitialSpec:
 class GustSpec:
     """A discrete gust, switched on when the CG first descends through ``onset_altitude_m``."""
 
-    onset_altitude_m: float = _spec(20000.0, _nonneg("m"), "CG altitude that triggers it [m]")
+    onset_altitude_m: float = _spec(20000.0, _positive("m"),
+                                    "CG altitude above the ground that triggers it [m]")
     magnitude_m_s: float = _spec(1.0, _nonneg("m/s"), "peak horizontal wind speed [m/s]")
     direction_deg: float = _spec(0.0, None,
                                  "azimuth the air moves toward, clockwise from north [deg]")
@@ -504,8 +505,9 @@ def _validate_case(case: Case) -> None:
     if case.atmosphere and case.atmosphere in ("us1976", "mars-glenn"):
         expected = {"us1976": "earth", "mars-glenn": "mars"}[case.atmosphere]
         if case.planet != expected:
-            raise CaseError("atmosphere", f"'{case.atmosphere}' is a {expected} atmosphere but "
-                            f"planet = '{case.planet}'")
+            raise CaseError("atmosphere", f"'{case.atmosphere}' is the {expected.title()} "
+                            f"atmosphere but planet = '{case.planet}'; set both, or leave "
+                            "atmosphere empty for the planet's own")
 
 
 def case_from_dict(data: dict, source: str | None = None) -> Case:
@@ -543,6 +545,13 @@ _NAMED = {"atmosphere": ("", "us1976", "mars-glenn"),
           "wind.profile": ("",)}
 
 
+def _file_not_found(key: str, path: Path) -> CaseError:
+    """A path key that names neither a built-in table nor an existing file."""
+    names = ", ".join(f"'{n}'" for n in _NAMED[key] if n)
+    builtin = f"not a built-in name ({names}) and " if names else ""
+    return CaseError(key, f"{builtin}file not found: {path}")
+
+
 def presets_dir() -> Path:
     return Path(str(resources.files("chuteviz") / "presets"))
 
@@ -558,8 +567,10 @@ def _read_toml(path: Path) -> dict:
             raw = fh.read()
         return tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError as e:
-        what = " (it looks like an MCAP log; a case file is TOML text)" \
-            if raw.startswith(b"\x89MCAP") else ""
+        what = (" (it looks like an MCAP log; a case file is TOML text)"
+                if raw.startswith(b"\x89MCAP") else
+                " (it looks like a Rerun recording, .rrd; a case file is TOML text)"
+                if raw.startswith(b"RRF") else "")
         raise CaseError("(file)", f"not UTF-8 text: byte {e.start} cannot be decoded{what}",
                         str(path)) from None
     except tomllib.TOMLDecodeError as e:
@@ -630,7 +641,7 @@ def _resolve_paths(data: dict, base_dir: Path) -> None:
             if not p.is_absolute():
                 p = (base_dir / p).resolve()
             if not p.is_file():
-                raise CaseError(key, f"file not found: {p}")
+                raise _file_not_found(key, p)
             _set_path(data, key, str(p))
 
 
@@ -706,7 +717,7 @@ def load_case(spec: str | Path, overrides: dict[str, Any] | list[str] | None = N
             if key in PATH_KEYS and isinstance(value, str) and value not in _NAMED[key]:
                 p = Path(value).expanduser().resolve()
                 if not p.is_file():
-                    raise CaseError(key, f"file not found: {p}")
+                    raise _file_not_found(key, p)
                 value = str(p)
             _set_path(data, key, value)
     if equations is not None:

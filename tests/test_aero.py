@@ -51,12 +51,30 @@ def test_ringsail_is_stiffer_than_dgb_near_zero():
     ("# source: test\nalpha_deg,c_t\n0,0.6\n180,-0.6\n", "missing column 'c_n'"),
     ("# source: test\nalpha_deg,c_t,c_n\n0,0.6,0\n90,abc,0\n180,-0.6,0\n",
      "column 'c_t', line 4: 'abc' is not a number"),
+    # a thrusting canopy (a sign convention flipped): no steady descent
+    ("# source: test\nalpha_deg,c_t,c_n\n0,-0.6,0\n180,0.6,0\n",
+     r"column 'c_t' at alpha_deg 0 must be > 0 \(got -0.6\)"),
+    # a normal force along the axis (its direction is undefined there)
+    ("# source: test\nalpha_deg,c_t,c_n\n0,0.6,0.1\n180,-0.6,0\n",
+     r"column 'c_n' at alpha_deg 0 must be 0 \(got 0.1\)"),
+    ("# source: test\nmach,alpha_deg,c_t,c_n\n0,0,0.6,0\n0,180,-0.6,0\n0.5,0,0.6,0\n"
+     "0.5,180,-0.6,-0.02\n", r"column 'c_n' at alpha_deg 180, Mach 0.5 must be 0"),
 ])
 def test_bad_tables_are_refused_with_the_reason(tmp_path, body, match):
     path = tmp_path / "chute.csv"
     path.write_text(body)
     with pytest.raises(DataFileError, match=match):
         aero.load(str(path))
+
+
+def test_the_axis_checks_pass_the_round_off_of_a_computed_table(tmp_path):
+    """C_N = C_D0 sin(alpha) is 7.8e-17 at 180 deg in floating point: still zero."""
+    alpha = np.array([0.0, 90.0, 180.0])
+    rows = "".join(f"{a:g},{0.6 * np.cos(np.radians(a)):.17g},{0.6 * np.sin(np.radians(a)):.17g}\n"
+                   for a in alpha)
+    path = tmp_path / "computed.csv"
+    path.write_text("# source: test\nalpha_deg,c_t,c_n\n" + rows)
+    assert 0 < aero.load(str(path)).c_n[-1] <= aero.CN_AXIS_TOL
 
 
 def test_pchip_is_scipys_pchip():

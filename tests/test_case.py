@@ -96,7 +96,7 @@ def test_step_gust_may_persist_forever():
     ({"equations": "guess"}, "equations", "must be one of"),
     ({"payload.mass_kg": math.nan}, "payload.mass_kg", "must be finite"),
     ({"wind.gusts": [{"shape": "square"}]}, "wind.gusts[0].shape", "must be one of"),
-    ({"atmosphere": "mars-glenn"}, "atmosphere", "is a mars atmosphere"),
+    ({"atmosphere": "mars-glenn"}, "atmosphere", "is the Mars atmosphere"),
 ])
 def test_bad_values_name_the_key(override, key, words):
     with pytest.raises(CaseError) as err:

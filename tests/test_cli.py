@@ -139,3 +139,93 @@ def test_the_command_runs_numpy_without_huge_page_advice_unless_told(switch, adv
                        env=env, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == f"advice {advised}"
+
+
+class _Terminal:
+    """A stand-in for stderr on a terminal (or not): records what is written."""
+
+    def __init__(self, tty):
+        self.tty, self.text = tty, ""
+
+    def isatty(self):
+        return self.tty
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_a_long_run_shows_its_progress_on_a_terminal_only():
+    """The progress line waits its delay, is rewritten in place, and is cleared at the end;
+    off a terminal (a log, CI, a pipe) nothing is written."""
+    from chuteviz.cli.format import RunProgress
+
+    term, pipe = _Terminal(True), _Terminal(False)
+    for stream in (term, pipe):
+        quiet = RunProgress("pitch-10", stream=stream, after_s=60.0)
+        quiet(10.0, 79_000.0)
+        quiet.done()
+        shown = RunProgress("pitch-10", stream=stream, after_s=0.0)
+        shown(120.0, 45_300.0)
+        shown.done()
+    assert pipe.text == ""
+    assert term.text.startswith("\rpitch-10: t = 120 s, altitude 45.30 km (")
+    assert term.text.endswith("\r\033[K") and term.text.count("\r") == 2
+
+
+def test_simulate_warns_of_a_largest_step_that_makes_the_run_long(capsys):
+    """A solver.max_step_s of 1 us means billions of steps for pitch-10's 2,390 s descent:
+    said before the run starts (the run itself is then the user's to stop)."""
+    import chuteviz
+    from chuteviz.cli.main import MANY_STEPS, _warn_step_count
+
+    case = chuteviz.load_case("pitch-10")
+    _warn_step_count(case)
+    assert capsys.readouterr().err == ""
+    tiny = chuteviz.load_case("pitch-10", overrides=["solver.max_step_s=1e-6"])
+    _warn_step_count(tiny)
+    err = capsys.readouterr().err
+    # the descent takes 2390 s (the simulated pitch-10), so at least 2.39e9 steps
+    assert err.startswith("warning: solver.max_step_s = 1e-06 s means about 2.")
+    assert "e+09 steps or more" in err and 2390 / 1e-6 > MANY_STEPS
+
+
+def test_simulate_warns_of_a_log_name_other_viewers_will_not_recognise(tmp_path):
+    r = run("simulate", "pitch-10", "--set", "solver.max_time_s=2", "-o",
+            str(tmp_path / "run.txt"))
+    assert r.returncode == 0, r.stderr
+    assert "warning: -o" in r.stderr and "by the .mcap extension" in r.stderr
+    assert (tmp_path / "run.txt").read_bytes()[:8] == b"\x89MCAP0\r\n"
+    # the log is known by its bytes, not its name; a recording given as a case says what it is
+    r = run("resonance", str(tmp_path / "run.txt"))
+    assert r.returncode == 0 and "vortex-shedding resonance" in r.stdout, r.stderr
+    rrd = tmp_path / "run.rrd"
+    assert run("view", str(tmp_path / "run.txt"), "-o", str(rrd)).returncode == 0
+    r = run("simulate", str(rrd))
+    assert r.returncode == 2 and "it looks like a Rerun recording, .rrd" in r.stderr
+
+
+@pytest.mark.parametrize("args,words", [
+    (["-o", "run.png"], "-o run.png: -o writes the Rerun recording (.rrd); for a picture, use "
+                        "--screenshot run.png"),
+    (["--screenshot", "shot.jpg"], "--screenshot shot.jpg: the screenshot is a PNG; name it "
+                                   "shot.png"),
+])
+def test_view_refuses_a_name_that_promises_the_other_file(tmp_path, args, words):
+    """Before anything is read or written: no file appears under either name."""
+    r = run("view", "no-such-log.mcap", *args, cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip() == f"chuteviz: error: {words}"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_view_warns_of_a_recording_name_rerun_will_not_recognise(tmp_path):
+    log = tmp_path / "run.mcap"
+    assert run("simulate", "pitch-10", "--set", "solver.max_time_s=2", "-o", str(log)
+               ).returncode == 0
+    r = run("view", str(log), "-o", str(tmp_path / "run.bin"))
+    assert r.returncode == 0, r.stderr
+    assert "warning: -o" in r.stderr and "by the .rrd extension" in r.stderr
+    assert (tmp_path / "run.bin").stat().st_size > 0

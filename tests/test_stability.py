@@ -191,6 +191,10 @@ def _run(*args):
     (["--map", "payload.mass_kg=-400:3000:3", "canopy.diameter_m=20:40:3"], "must be > 0"),
     (["--map", "payload.mass_kg", "canopy.diameter_m=20:40:3"], "KEY=START:STOP:N"),
     (["--altitudes-km", "0:80"], "START:STOP:N"),
+    (["--map", "payload.mass_kg=400:3000:3", "initial.pitch_deg=0:20:3"],
+     "initial.pitch_deg: the linear modes do not depend on it"),
+    (["--workers", "2"], "--workers applies to --map"),
+    (["--band-km", "10:0"], "--band-km applies to --map"),
 ])
 def test_bad_stability_requests_give_one_line(args, words):
     r = _run("stability", "baseline", *args)
@@ -201,9 +205,12 @@ def test_bad_stability_requests_give_one_line(args, words):
 
 @pytest.mark.cli
 def test_no_trim_gives_one_line(tmp_path):
+    # statically unstable at 0 deg (C_N < 0 beyond it): its one stable trim, 120 deg, has
+    # C_T < 0, an axial force that pushes rather than drags
     table = tmp_path / "no-drag.csv"
-    table.write_text("# source: a test canopy with no axial force\nalpha_deg,c_t,c_n\n"
-                     "0,0.0,0.0\n90,0.0,0.5\n180,0.0,0.0\n")
+    table.write_text("# source: a test canopy with no drag at its stable trim\n"
+                     "alpha_deg,c_t,c_n\n0,0.5,0\n60,0.2,-0.3\n120,-0.3,0\n150,-0.4,0.2\n"
+                     "180,-0.5,0\n")
     r = _run("stability", "baseline", "--set", f"canopy.aero={table}")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "no steady descent" in r.stderr and len(r.stderr.strip().splitlines()) == 1
@@ -353,3 +360,24 @@ def test_small_eigenvalue_solver_matches_lapack():
             tol = 1e-7  # defective: LAPACK's own zeros are only good to eps**(1/n)
         for z in ref:  # every LAPACK eigenvalue has a partner here
             assert np.min(np.abs(got - z)) <= tol, (a, got, ref)
+
+
+def test_the_keys_a_map_refuses_do_not_enter_the_linear_modes():
+    """The map refuses axes under NOT_IN_LINEAR_MODEL because the modes ignore them: the
+    release state, the wind, the solver and the resonance settings leave every eigenvalue
+    unchanged to the bit (reference: the base case's own modes)."""
+    import chuteviz
+    from chuteviz.analysis.stability import NOT_IN_LINEAR_MODEL, modes
+
+    base = chuteviz.load_case("gust-25-single")   # wind (a gust) on the case
+    h = np.linspace(0.0, 40_000.0, 9)
+    ref = modes(base, h)
+    changed = {"initial.pitch_deg": 35.0, "initial.yaw_rate_deg_s": 4.0,
+               "initial.altitude_m": 30_000.0, "solver.rtol": 1e-6,
+               "resonance.strouhal": 0.3, "wind.gust_fluid_acceleration": "none"}
+    assert {k.split(".")[0] + "." for k in changed} <= set(NOT_IN_LINEAR_MODEL)
+    for key, value in changed.items():
+        other = modes(base.with_overrides({key: value}), h)
+        np.testing.assert_array_equal(other.jacobians, ref.jacobians, err_msg=key)
+        np.testing.assert_array_equal(other.min_damping_ratio, ref.min_damping_ratio,
+                                      err_msg=key)

@@ -252,6 +252,9 @@ equations = ["consistent", "as-published"]
      "same length"),
     ('[grid]\n"payload.mass_kg" = [1.0]\n', "base: required"),
     ('base = "baseline"\n[grid\n', "not valid TOML"),
+    ('base = "baseline"\n[monte_carlo]\nn = 5\n', "the 5 draws would be identical runs"),
+    ('base = "baseline"\n[set]\n"wind.turbulence.intensity" = "light"\n'
+     '"wind.turbulence.seed" = 3\n[monte_carlo]\nn = 5\n', "would be identical runs"),
 ])
 def test_bad_sweep_file_gives_one_line(tmp_path, text, words):
     path = _write(tmp_path, text)
@@ -671,3 +674,14 @@ def test_sweep_metrics_at_the_metrics_rate_match_the_full_rate_within_tolerance(
             else:
                 tol = RATE_TOLERANCE.get(name, RATE_RELATIVE * abs(want) + 1e-6)
                 assert abs(got - want) <= tol, (task.index, name, got, want)
+
+
+def test_a_monte_carlo_without_dispersions_is_kept_when_the_seed_changes_the_run(tmp_path):
+    """Turbulence seeded per case (or a shedding force's phase) makes each draw its own run:
+    such a file loads, and the cases' seeds differ."""
+    for extra in ('"wind.turbulence.intensity" = "light"',
+                  '"resonance.shedding_force_coefficient" = 0.05'):
+        spec = load_sweep(_write(tmp_path, f'base = "baseline"\n[set]\n{extra}\n'
+                                           '[monte_carlo]\nn = 3\n'))
+        seeds = {t.seed for t in spec.tasks()}
+        assert spec.n_cases == 3 and len(seeds) == 3

@@ -683,6 +683,12 @@ def _band_min(h, zeta, top, bottom):
     return float(zeta[k]), float(h[k])
 
 
+#: Case-key prefixes the linear model does not read: its modes are about the steady-descent
+#: trim in still air, on the base case's altitude grid, so the release state, the wind, the
+#: solver and the resonance settings do not enter it. A map over one would be constant.
+NOT_IN_LINEAR_MODEL = ("initial.", "wind.", "solver.", "resonance.", "epoch_utc")
+
+
 def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m: Altitudes = None,
                   band_m: tuple[float, float] | None = None, workers: int = 1,
                   progress=None) -> StabilityMap:
@@ -696,6 +702,12 @@ def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m: Altitudes = N
     for ax in (x, y):
         if ax.key in ("equations", "planet", "atmosphere", "canopy.aero", "name"):
             raise StabilityError(f"map axis {ax.key}: not a numeric key")
+        if ax.key.startswith(NOT_IN_LINEAR_MODEL):
+            raise StabilityError(
+                f"map axis {ax.key}: the linear modes do not depend on it (they are about "
+                "the steady-descent trim in still air), so the map would be constant along "
+                "it; map the system (payload.*, canopy.*, ground_elevation_m), or vary it in "
+                "full runs with chuteviz sweep (docs/sweeps.md)")
         for v in (ax.values[0], ax.values[-1]):
             _validate_key(case, ax.key, v)
     top, bottom = band_m or (float(h.max()), float(h.min()))

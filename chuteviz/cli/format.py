@@ -1,4 +1,4 @@
-"""What the CLI prints: run summaries and a sweep's progress."""
+"""What the CLI prints: run summaries, and a long run's or a sweep's progress."""
 
 from __future__ import annotations
 
@@ -56,6 +56,36 @@ def compile_kernels() -> None:
             from chuteviz.telemetry import _wire
 
             _wire.build_ahead_of_time()
+
+
+class RunProgress:
+    """A long ``simulate``'s simulated time and altitude on stderr, on a terminal only: one
+    line rewritten in place, first after ``after_s`` of wall time and then at most every
+    0.5 s, cleared by :meth:`done`. Pass it as ``simulate(progress=...)``."""
+
+    def __init__(self, name: str, stream=None, after_s: float = 2.0):
+        self.name = name
+        self.stream = sys.stderr if stream is None else stream
+        self.start = time.perf_counter()
+        self.next = self.start + after_s
+        self.shown = False
+
+    def __call__(self, t_s: float, altitude_m: float) -> None:
+        now = time.perf_counter()
+        if now < self.next or not self.stream.isatty():
+            return
+        self.next = now + 0.5
+        self.shown = True
+        self.stream.write(f"\r{self.name}: t = {t_s:.0f} s, altitude {altitude_m / 1e3:.2f} km"
+                          f" ({now - self.start:.0f} s) ")
+        self.stream.flush()
+
+    def done(self) -> None:
+        """Clear the progress line, if one was shown."""
+        if self.shown:
+            self.stream.write("\r\033[K")
+            self.stream.flush()
+            self.shown = False
 
 
 class ProgressPrinter:

@@ -14,7 +14,7 @@ from typing import Sequence
 
 from chuteviz import __version__
 from chuteviz.case import EQUATION_FORMS, STROUHAL_MAX, load_case, preset_names
-from chuteviz.cli.format import ProgressPrinter, compile_kernels, format_summary
+from chuteviz.cli.format import ProgressPrinter, RunProgress, compile_kernels, format_summary
 from chuteviz.errors import ChutevizError, OutputExistsError
 
 #: ``chuteviz info`` exit codes for a log it could read but that is not whole (2 is an error).
@@ -69,15 +69,46 @@ def cmd_simulate(args) -> int:
             extra[f"source/{Path(args.case).name}"] = Path(args.case).read_bytes()
         sinks.append(McapWriter(args.output, overwrite=args.force,
                                 compression=args.compression, attachments=extra))
+    if args.output and Path(args.output).suffix.lower() != ".mcap":
+        print(f"warning: -o {args.output}: the log is MCAP whatever its name; Foxglove and "
+              "Rerun open logs by the .mcap extension", file=sys.stderr)
+    _warn_step_count(case)
     compile_kernels()
+    # on a terminal, a run that takes more than 2 s shows its progress; segments of 10 s
+    # when nothing else asks for segments (they do not change the steps or the numbers)
+    progress = RunProgress(case.name) if sys.stderr.isatty() else None
+    segment_s = args.chunk_s if sinks else (10.0 if progress else None)
     # a log holds every sample; memory holds 20 Hz of them, for the summary (docs/telemetry.md)
-    traj = simulate(case, sinks=sinks, retain_hz=SUMMARY_RATE_HZ if args.output else None,
-                    segment_s=args.chunk_s if sinks else None)
+    try:
+        traj = simulate(case, sinks=sinks, retain_hz=SUMMARY_RATE_HZ if args.output else None,
+                        segment_s=segment_s, progress=progress)
+    finally:
+        if progress is not None:
+            progress.done()
     print(format_summary(traj))
     if args.output:
         n = traj.metadata.get("samples_streamed", len(traj))
         print(f"  telemetry               {args.output} ({n} samples per channel)")
     return 0
+
+
+#: ``simulate`` warns when ``solver.max_step_s`` forces at least this many steps (the
+#: presets take about 3,000; 10 million take tens of seconds here).
+MANY_STEPS = 1e7
+
+
+def _warn_step_count(case) -> None:
+    """Warn before a run whose ``solver.max_step_s`` alone makes the integration long: the
+    steps are at least the descent time over the largest step (here its estimate)."""
+    from chuteviz.simulation.run import expected_descent_s
+
+    s = case.solver
+    steps = expected_descent_s(case) / s.max_step_s
+    if steps > MANY_STEPS:
+        print(f"warning: solver.max_step_s = {s.max_step_s:g} s means about {steps:.1e} "
+              "steps or more over the expected descent (the presets take about 3,000); the "
+              "step adapts to the dynamics within solver.rtol and atol, so a largest step of "
+              "0.01-1 s is usual. Ctrl-C stops the run", file=sys.stderr, flush=True)
 
 
 def _warn_bind(bind: str) -> None:
@@ -95,11 +126,31 @@ def _bind_option(p: argparse.ArgumentParser) -> None:
                         "machine only; 0.0.0.0 exposes it to the network)")
 
 
+def _check_view_names(output: str | None, screenshot: str | None) -> None:
+    """Refuse a name that promises the other file (a picture from -o, anything but a PNG
+    from --screenshot); warn of a recording Rerun will not recognise by its name."""
+    from pathlib import Path
+
+    if screenshot is not None and Path(screenshot).suffix.lower() != ".png":
+        raise ChutevizError(f"--screenshot {screenshot}: the screenshot is a PNG; name it "
+                            f"{Path(screenshot).with_suffix('.png')}")
+    if output is None:
+        return
+    suffix = Path(output).suffix.lower()
+    if suffix in (".png", ".jpg", ".jpeg"):
+        raise ChutevizError(f"-o {output}: -o writes the Rerun recording (.rrd); for a "
+                            f"picture, use --screenshot {Path(output).with_suffix('.png')}")
+    if suffix != ".rrd":
+        print(f"warning: -o {output}: the recording is .rrd whatever its name; the Rerun "
+              "viewer opens recordings by the .rrd extension", file=sys.stderr)
+
+
 def cmd_view(args) -> int:
     from chuteviz.cli import args as cli_args
     from chuteviz.viewer import replay
 
     _warn_bind(args.bind)
+    _check_view_names(args.output, args.screenshot)
     if args.at is not None:
         cli_args.finite(str(args.at), "--at", low=0.0)
     if args.connect:
@@ -151,7 +202,9 @@ def cmd_resonance(args) -> int:
         from chuteviz.reports.resonance import OUTPUT_FILES
 
         claim_folder(args.output, OUTPUT_FILES, overwrite=args.force)
-    if Path(args.source).suffix.lower() == ".mcap":
+    from chuteviz.telemetry import is_mcap_file
+
+    if Path(args.source).suffix.lower() == ".mcap" or is_mcap_file(args.source):
         from chuteviz.telemetry import damage_summary, read_mcap
 
         traj = read_mcap(args.source)
@@ -286,8 +339,10 @@ def cmd_stability(args) -> int:
             if "figure" not in files:
                 print(NO_FIGURES)
         return 0
-    if args.band_km:
-        raise ChutevizError("--band-km applies to --map")
+    for given, flag, why in ((args.band_km, "--band-km", "the profile reports every band"),
+                             (args.workers, "--workers", "the profile runs in one process")):
+        if given is not None:
+            raise ChutevizError(f"{flag} applies to --map ({why})")
     profile = st.modes(case, altitudes)
     print(f"{case.name}: linear modes about steady descent ({case.equations} equations)")
     for line in sa.verdict(profile):
@@ -459,7 +514,9 @@ def _add_export(sub) -> None:
     p = sub.add_parser("export", help="an MCAP log as one table (CSV or Parquet), one row per "
                                       "sample, every channel")
     p.add_argument("file", help="a chuteviz .mcap log")
-    p.add_argument("-o", "--output", required=True, metavar="FILE.csv|FILE.parquet")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.csv|FILE.parquet",
+                   help="the table to write; its extension picks the format (Parquet needs "
+                        "pyarrow); missing folders are made")
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.set_defaults(func=cmd_export)
 

@@ -206,6 +206,27 @@ def _check_alpha(name: str, a: np.ndarray, where: str = "") -> None:
         )
 
 
+#: |C_N| at 0 and 180 deg below which a table's normal force counts as zero: round-off of
+#: a computed table (C_D0 sin 180 deg = 7e-17), below the 6 decimals tables are written with.
+CN_AXIS_TOL = 1e-6
+
+
+def _check_ends(name: str, ct: np.ndarray, cn: np.ndarray, where: str = "") -> None:
+    """The axisymmetric canopy's ends of the table (after :func:`_check_alpha`): no normal
+    force along the axis (alpha 0 and 180 deg, to ``CN_AXIS_TOL``), and an axial force that
+    opposes the air at alpha 0 (C_T(0) > 0), without which there is no steady descent."""
+    at = where.replace(" at ", ", ")
+    if not ct[0] > 0:
+        raise DataFileError(f"{name}: column 'c_t' at alpha_deg 0{at} must be > 0 (got "
+                            f"{ct[0]:g}): a canopy's axial force opposes the air-relative "
+                            "velocity; check the sign convention (docs/case-files.md)")
+    for i, alpha in ((0, 0), (-1, 180)):
+        if not abs(cn[i]) <= CN_AXIS_TOL:
+            raise DataFileError(f"{name}: column 'c_n' at alpha_deg {alpha}{at} must be 0 "
+                                f"(got {cn[i]:g}): an axisymmetric canopy has no normal force "
+                                "along its axis")
+
+
 def _mach_rows(name: str, tab) -> list[tuple[float, np.ndarray]]:
     """The row indexes of each Mach block, checked: blocks in increasing Mach from Mach 0,
     each a whole alpha table."""
@@ -245,7 +266,8 @@ def load_table(path: str | Path) -> CanopyAero:
     ------
     DataFileError
         If the ``source`` line or a column is missing, a value is not a number, alpha does
-        not increase from 0 to 180 deg, or the Mach rows are out of order.
+        not increase from 0 to 180 deg, C_T(0) is not positive, C_N is not 0 at 0 and
+        180 deg, or the Mach rows are out of order.
     """
     tab = read_numeric_csv(path, required=("alpha_deg", "c_t", "c_n"), optional=("mach",))
     if not tab.metadata.get("source"):
@@ -259,6 +281,7 @@ def load_table(path: str | Path) -> CanopyAero:
                   source=tab.metadata["source"])
     if "mach" not in tab.columns:
         _check_alpha(tab.path, a)
+        _check_ends(tab.path, ct, cn)
         return CanopyAero(**common, alpha_deg=a, c_t=ct, c_n=cn, grid_c_t=_resample(a, ct),
                           grid_c_n=_resample(a, cn))
     blocks = _mach_rows(tab.path, tab)
@@ -266,6 +289,7 @@ def load_table(path: str | Path) -> CanopyAero:
     rows_t, rows_n = [], []
     for v, idx in blocks:
         _check_alpha(tab.path, a[idx], f" at Mach {v:g}")
+        _check_ends(tab.path, ct[idx], cn[idx], f" at Mach {v:g}")
         rows_t.append(_resample(a[idx], ct[idx]))
         rows_n.append(_resample(a[idx], cn[idx]))
     step = _mach_step(tab.path, values)

@@ -319,4 +319,19 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpe
     if spec.n_cases > MAX_CASES:
         r.fail("grid", f"{spec.n_cases:,} cases is more than {MAX_CASES:,}")
     _check_case_keys(r, spec)
+    if n > 0 and not disps:
+        _check_draws_differ(r, spec)
     return spec
+
+
+def _check_draws_differ(r: _Reader, spec: SweepSpec) -> None:
+    """Monte Carlo draws with no dispersion differ only through the seed each case is
+    given: its turbulence (unless the sweep sets ``wind.turbulence.seed``) and the phase of
+    a shedding force. Without either, the n cases would be n copies of one run."""
+    base = spec.base_case()
+    seeded = "wind.turbulence.seed" in {**spec.fixed, **spec.swept}
+    turbulence = base.wind.turbulence.enabled and not seeded
+    if not turbulence and base.resonance.shedding_force_coefficient == 0.0:
+        r.fail("monte_carlo.dispersions", f"none given, and the base case has no turbulence "
+               f"or shedding force for its seed to vary: the {spec.mc_n} draws would be "
+               "identical runs; add a dispersion (docs/sweeps.md)")

@@ -26,6 +26,16 @@ from chuteviz.telemetry import channels as chm
 MAGIC = b"\x89MCAP0\r\n"
 
 
+def is_mcap_file(path: str | Path) -> bool:
+    """Whether ``path`` is a file that starts with the MCAP magic bytes (whatever its name:
+    ``chuteviz simulate -o`` writes a log under any name it is given)."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(MAGIC)) == MAGIC
+    except OSError:
+        return False
+
+
 class McapError(ChutevizError):
     """The file is not a readable chuteviz MCAP log."""
 
