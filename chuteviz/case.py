@@ -441,6 +441,46 @@ def _field_value(f: dataclasses.Field, tp, raw, key: str):
     return value
 
 
+def check_case(case: "Case") -> None:
+    """Apply every check :func:`load_case` applies to a file to a case built in Python
+    (constructed directly, or changed with ``dataclasses.replace``, which bypass them): each
+    field's type, finiteness, own check and magnitude, then the whole-case checks. The
+    simulator, the linear model and the resonance analysis call it before they use a case,
+    so that a negative mass set this way is refused rather than integrated.
+
+    Raises
+    ------
+    CaseError
+        Naming the offending key.
+    TypeError
+        If ``case`` is not a :class:`Case` (a preset name, say).
+    """
+    if not isinstance(case, Case):
+        raise TypeError(f"expected a chuteviz Case, got {type(case).__name__} {case!r:.60}; "
+                        "load one with chuteviz.load_case('pitch-10')")
+    _check_tree(case, "")
+    _validate_case(case)
+
+
+def _check_tree(obj, prefix: str) -> None:
+    hints, names = _fields_of(type(obj))
+    for name, f in names.items():
+        key = f"{prefix}.{name}" if prefix else name
+        tp, value = hints[name], getattr(obj, name)
+        inner = typing.get_args(tp)[0] if typing.get_origin(tp) is tuple else None
+        if dataclasses.is_dataclass(tp):
+            if not isinstance(value, tp):
+                raise CaseError(key, f"must be a {tp.__name__} (got {type(value).__name__})")
+            _check_tree(value, key)
+        elif inner is not None and dataclasses.is_dataclass(inner):
+            if not isinstance(value, tuple) or not all(isinstance(v, inner) for v in value):
+                raise CaseError(key, f"must be a tuple of {inner.__name__}")
+            for i, item in enumerate(value):
+                _check_tree(item, f"{key}[{i}]")
+        else:
+            _field_value(f, tp, value, key)
+
+
 def replace_value(case: "Case", key: str, value) -> "Case":
     """``case.with_overrides({key: value})`` for one plain dotted key (no ``[i]`` index),
     with the same checks of that field and of the whole case, without rebuilding every

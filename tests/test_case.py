@@ -190,3 +190,24 @@ def test_replace_value_is_with_overrides_for_every_plain_key():
         with pytest.raises(CaseError) as slow:
             case.with_overrides({"payload.mass_kg": bad})
         assert str(fast.value) == str(slow.value)
+
+
+def test_a_case_built_in_python_is_checked_like_a_case_file():
+    """dataclasses.replace bypasses load_case's checks; simulate and the linear model apply
+    them again, so a negative mass or a NaN gust is refused, not integrated."""
+    import dataclasses
+
+    base = load_case("gust-25-cross")
+    neg = dataclasses.replace(base, payload=dataclasses.replace(base.payload, mass_kg=-1.0))
+    gust = dataclasses.replace(base.wind.gusts[0], magnitude_m_s=float("nan"))
+    nan = dataclasses.replace(base, wind=dataclasses.replace(base.wind, gusts=(gust,)))
+    for case, key, words in ((neg, "payload.mass_kg", "must be > 0 kg"),
+                             (nan, "wind.gusts[0].magnitude_m_s", "must be finite")):
+        for run in (chuteviz.simulate, chuteviz.stability_modes):
+            with pytest.raises(CaseError) as err:
+                run(case)
+            assert err.value.key == key and words in str(err.value)
+    with pytest.raises(TypeError, match=r"load one with chuteviz.load_case\('pitch-10'\)"):
+        chuteviz.simulate("pitch-10")
+    with pytest.raises(TypeError, match="resonance takes a Trajectory"):
+        chuteviz.resonance("pitch-10.mcap")

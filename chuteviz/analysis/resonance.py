@@ -31,7 +31,7 @@ from chuteviz.simulation.packing import (
     resonance_inputs,
     trim_candidates,
 )
-from chuteviz.simulation.trajectory import Trajectory
+from chuteviz.simulation.trajectory import Trajectory, require_trajectory
 
 
 @dataclass(frozen=True)
@@ -237,7 +237,7 @@ def analyse(traj: Trajectory, *, strouhal: float | None = None,
             thresholds_pct: Sequence[float] | None = None, grid: int = 200,
             source: str = "") -> Report:
     """The whole Section IV analysis of a trajectory and its case."""
-    case = traj.case
+    case = require_trajectory(traj, "resonance").case
     ins = resonance_inputs(case, strouhal)
     thr = tuple(thresholds_pct) if thresholds_pct else case.resonance.bands_pct
     if any(not t > 0 for t in thr):

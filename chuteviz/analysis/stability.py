@@ -57,7 +57,7 @@ import numpy as np
 from numba import njit
 
 from chuteviz.analysis.metrics import BANDS
-from chuteviz.case import Case, CaseError, replace_value
+from chuteviz.case import Case, CaseError, check_case, replace_value
 from chuteviz.errors import ChutevizError
 from chuteviz.physics import aero, eigen, linear, shedding
 from chuteviz.physics import dynamics as dyn
@@ -592,7 +592,10 @@ def modes(case: Case, altitudes_m: Altitudes = None, *, trim: int = 0) -> ModePr
     ------
     StabilityError
         If no trim converges at any altitude (one line, naming the case and the trim).
+    CaseError
+        If a case built in Python fails a check (:func:`chuteviz.case.check_case`).
     """
+    check_case(case)
     h, packed, cands, alpha_t, stable, trims, jacs, errs, rho, aux, ok = _linearised(
         case, altitudes_m, trim, True)
     tol = _neutral_tol(case)
@@ -696,6 +699,7 @@ def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m: Altitudes = N
     first crosses into the right half plane, over a grid of two numeric case keys.
 
     ``progress(done, total)`` is called as cells finish (in order)."""
+    check_case(case)
     h = altitude_grid(case, altitudes_m)
     if x.key == y.key:
         raise StabilityError(f"map axes: the two axes are the same key ({x.key})")

@@ -15,7 +15,7 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 import numpy as np
 
 from chuteviz import __version__, _aot
-from chuteviz.case import Case, CaseError
+from chuteviz.case import Case, CaseError, check_case
 from chuteviz.errors import AtmosphereRangeError, IntegrationError
 from chuteviz.physics import dynamics as dyn
 from chuteviz.physics import shedding
@@ -377,8 +377,10 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
     Raises
     ------
     CaseError, AtmosphereRangeError, IntegrationError
-        Sinks are closed with the samples written so far before the error propagates.
+        Sinks are closed with the samples written so far before the error propagates. A
+        case built in Python is checked as a case file is (:func:`chuteviz.case.check_case`).
     """
+    check_case(case)
     packed = pack(case)
     s = case.solver
     every = _retain_every(case, retain_hz)

@@ -250,3 +250,12 @@ class Trajectory:
             undefined_fn_fraction=float(np.mean(~np.isfinite(fn))) if len(fn) else 0.0,
             solver=self.solver,
         )
+
+
+def require_trajectory(obj: Any, what: str) -> Trajectory:
+    """``obj`` if it is a :class:`Trajectory`, else a TypeError saying where one comes from
+    (``what`` names the function that needs it)."""
+    if not isinstance(obj, Trajectory):
+        raise TypeError(f"{what} takes a Trajectory (from chuteviz.simulate or "
+                        f"chuteviz.read_mcap), got {type(obj).__name__} {obj!r:.60}")
+    return obj

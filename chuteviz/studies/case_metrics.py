@@ -10,7 +10,7 @@ import numpy as np
 from chuteviz.analysis import metrics as m
 from chuteviz.case import MARGIN_BANDS_PCT, Case
 from chuteviz.simulation.packing import gust_duration_s, steady_descent_q_pa
-from chuteviz.simulation.trajectory import Trajectory
+from chuteviz.simulation.trajectory import Trajectory, require_trajectory
 
 
 @dataclass(frozen=True)
@@ -103,7 +103,7 @@ def linear_crossing_m(case: Case) -> tuple[float, str]:
 
 def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) -> dict:
     """Every metric of :data:`METRICS` for one trajectory."""
-    h, t = traj.altitude_m, traj.time_s
+    h, t = require_trajectory(traj, "case_metrics").altitude_m, traj.time_s
     alpha = np.degrees(traj.total_angle_of_attack_rad)
     tilt = m.tilt_deg(traj.pitch_rad, traj.yaw_rad)
     out = {
