@@ -30,6 +30,7 @@ def claim(paths: Iterable[str | Path], *, overwrite: bool,
         For a path that is a folder where a file is to be written.
     """
     out = [Path(p) for p in paths]
+    taken = []   # (path, what is there), refused together: the first, and how many more
     for p in out:
         for parent in p.parents:
             if parent.exists():
@@ -37,14 +38,16 @@ def claim(paths: Iterable[str | Path], *, overwrite: bool,
                     raise ChutevizError(f"{p}: {parent} is a file, not a folder")
                 break
         if p.is_symlink():
-            if not overwrite:
-                raise OutputExistsError(p, "is a symbolic link (dangling or not)", force_action)
+            taken.append((p, "is a symbolic link (dangling or not)"))
             continue
         if p.exists():
             if p.is_dir():
                 raise ChutevizError(f"{p} is a folder, not a file: give a file name")
-            if not overwrite:
-                raise OutputExistsError(p, "already exists", force_action)
+            taken.append((p, "already exists"))
+    if taken and not overwrite:
+        p, what = taken[0]
+        more = f" (and {len(taken) - 1} more of the outputs)" if len(taken) > 1 else ""
+        raise OutputExistsError(p, what + more, force_action)
     for p in out:   # every check passed: only now drop the links that will be replaced
         if p.is_symlink():
             p.unlink()

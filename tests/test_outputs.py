@@ -86,6 +86,27 @@ def test_a_dangling_symlink_is_not_followed(log, tmp_path):
     assert not link.is_symlink() and link.is_file() and not target.exists()
 
 
+def test_a_refusal_counts_every_output_that_is_there(tmp_path):
+    """The first existing output is named and the others counted, so "--force" is known to
+    replace them all; none is touched, and a folder where a file goes is still named first."""
+    from chuteviz.errors import ChutevizError, OutputExistsError
+    from chuteviz.outputs import claim
+
+    paths = [tmp_path / n for n in ("a.mcap", "b.rrd", "c.png", "d.csv")]
+    for p in paths[:3]:
+        p.write_bytes(SENTINEL)
+    with pytest.raises(OutputExistsError, match=r"a.mcap already exists \(and 2 more of the "
+                                                r"outputs\)$"):
+        claim(paths, overwrite=False)
+    assert all(p.read_bytes() == SENTINEL for p in paths[:3]) and not paths[3].exists()
+    with pytest.raises(OutputExistsError, match=r"c.png already exists$"):
+        claim(paths[2:], overwrite=False)
+    paths[3].mkdir()
+    with pytest.raises(ChutevizError, match="is a folder, not a file"):
+        claim(paths, overwrite=False)
+    assert claim(paths[:3], overwrite=True) == paths[:3]
+
+
 def test_force_replaces(log, tmp_path):
     out = tmp_path / "b.csv"
     out.write_bytes(SENTINEL)
