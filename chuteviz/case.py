@@ -711,7 +711,13 @@ def _load_data(spec: str, seen: tuple[str, ...] = ()) -> tuple[dict, str]:
         if not bp.is_absolute() and (path.parent / bp).is_file():
             base = str(path.parent / bp)
         base_data, _ = _load_data(base, seen + (str(path.resolve()),))
-        data = _deep_merge(base_data, {k: v for k, v in data.items() if k != "base"})
+        # the base's name and description are the base's: a case that sets neither is named
+        # after its own file (load_case) and described as derived, so two runs are not
+        # both labelled "pitch-10"
+        own = {k: v for k, v in data.items() if k != "base"}
+        own.setdefault("description", f"based on {base_data.get('name', Path(base).stem)}")
+        base_data.pop("name", None)
+        data = _deep_merge(base_data, own)
     return data, label
 
 

@@ -211,3 +211,21 @@ def test_a_case_built_in_python_is_checked_like_a_case_file():
         chuteviz.simulate("pitch-10")
     with pytest.raises(TypeError, match="resonance takes a Trajectory"):
         chuteviz.resonance("pitch-10.mcap")
+
+
+def test_a_case_based_on_a_preset_is_named_after_its_own_file(tmp_path):
+    """Its runs must not carry the preset's name (an overlay of both would show two
+    'pitch-10'), nor its description; what the file sets is kept."""
+    plain = tmp_path / "my-mars-drop.toml"
+    plain.write_text('base = "pitch-10"\nplanet = "mars"\natmosphere = ""\n'
+                     '[initial]\naltitude_m = 10000.0\n')
+    case = load_case(plain)
+    assert (case.name, case.description) == ("my-mars-drop", "based on pitch-10")
+    assert case.initial.pitch_deg == load_case("pitch-10").initial.pitch_deg   # still merged
+    named = tmp_path / "other.toml"
+    named.write_text(f'base = "{plain.name}"\nname = "drop-2"\ndescription = "second"\n')
+    case = load_case(named)
+    assert (case.name, case.description, case.planet) == ("drop-2", "second", "mars")
+    chained = tmp_path / "third.toml"
+    chained.write_text(f'base = "{plain.name}"\n')
+    assert load_case(chained).description == "based on my-mars-drop"
