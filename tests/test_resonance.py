@@ -297,3 +297,22 @@ def test_reports_leave_the_callers_matplotlib_alone(tmp_path):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
+
+
+def test_a_margin_that_flickers_across_a_threshold_reads_as_one_range():
+    """Pieces of one threshold's band closer than VERDICT_GAP_M are joined in the verdict's
+    text and counted; farther ones stay apart; the bands themselves keep every piece."""
+    from chuteviz.analysis.metrics import resonance_bands
+    from chuteviz.analysis.resonance import VERDICT_GAP_M, joined_bands
+
+    h = np.linspace(20_000.0, 0.0, 20_001)                  # 1 m apart, in flight order
+    margin = np.full(h.size, 50.0)
+    margin[(h <= 15_000) & (h >= 9_000)] = 10.0             # one solid band
+    flicker = (h < 9_000) & (h >= 8_000) & (np.floor(h / 50.0) % 2 == 0)
+    margin[flicker] = 25.0                                  # in and out every 50 m
+    margin[(h <= 3_000) & (h >= 2_000)] = -5.0              # a second band, 5 km lower
+    bands = resonance_bands(h, margin, 30.0)
+    assert len(bands) == 1 + 10 + 1                          # every piece kept
+    joined = joined_bands(bands, VERDICT_GAP_M)
+    assert [(round(t), round(b), n) for t, b, n in joined] == [(15_000, 8_000, 11),
+                                                              (3_000, 2_000, 1)]

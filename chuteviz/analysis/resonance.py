@@ -79,7 +79,11 @@ class Report:
         for thr in self.thresholds_pct:
             b = self.bands[thr]
             if b:
-                ranges = ", ".join(f"{top / 1e3:.1f}-{bot / 1e3:.1f} km" for top, bot in b)
+                ranges = ", ".join(
+                    f"{top / 1e3:.1f}-{bot / 1e3:.1f} km" + (
+                        f" (entered {n} times; gaps under {VERDICT_GAP_M / 1e3:g} km joined)"
+                        if n > 1 else "")
+                    for top, bot, n in joined_bands(b, VERDICT_GAP_M))
                 lines.append(f"|margin| <= {thr:g}%: AT RISK {ranges}")
             else:
                 lines.append(f"|margin| <= {thr:g}%: no intersection")
@@ -89,6 +93,26 @@ class Report:
         else:
             lines.append("closest approach: none (f_n is undefined everywhere)")
         return lines
+
+
+#: Gaps shorter than this [m] of altitude between one threshold's bands are joined in the
+#: verdict's text: in turbulence the margin flickers across a threshold, and one range read
+#: as "entered 14 times" says more than fourteen 100 m pieces. A display choice; the bands
+#: themselves (``Report.bands``, bands.csv) keep every piece.
+VERDICT_GAP_M = 200.0
+
+
+def joined_bands(bands, gap_m: float) -> list[tuple[float, float, int]]:
+    """Bands [(top, bottom), ...] in flight order with the gaps shorter than ``gap_m`` [m]
+    closed: [(top, bottom, pieces joined), ...]."""
+    out: list[tuple[float, float, int]] = []
+    for top, bottom in bands:
+        if out and out[-1][1] - top < gap_m:
+            first, last, n = out[-1]
+            out[-1] = (max(first, top), min(last, bottom), n + 1)
+        else:
+            out.append((top, bottom, 1))
+    return out
 
 
 def _atmosphere_on(case: Case, altitude_m: np.ndarray, key: str):
