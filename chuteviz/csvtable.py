@@ -54,11 +54,17 @@ def _lines(name: str, text: str) -> tuple[dict[str, str], list[tuple[int, str]]]
     return metadata, body
 
 
-def _column_index(name: str, header: list[str], required, optional) -> dict[str, int]:
-    """Column name -> position in the header (case-insensitive); every required one."""
+def _column_index(name: str, header: list[str], required, optional,
+                  aliases: Mapping[str, str] = MappingProxyType({})) -> dict[str, int]:
+    """Column name -> position in the header (case-insensitive); every required one. A
+    column named by one of ``aliases`` (alias -> name) stands in for a name not in the
+    header."""
     lower = [h.lower() for h in header]
     index = {col: lower.index(col.lower()) for col in (*required, *optional)
              if col.lower() in lower}
+    for alias, col in aliases.items():
+        if col not in index and alias.lower() in lower:
+            index[col] = lower.index(alias.lower())
     missing = [c for c in required if c not in index]
     if missing:
         raise DataFileError(f"{name}: missing column '{missing[0]}' ({_header_words(header)}); "
@@ -126,6 +132,7 @@ def read_numeric_csv(
     increasing: str | None = None,
     allow_reversed: bool = True,
     allow_nan: tuple[str, ...] = (),
+    aliases: Mapping[str, str] = MappingProxyType({}),
 ) -> NumericTable:
     """Read a numeric CSV and check its columns.
 
@@ -142,6 +149,8 @@ def read_numeric_csv(
         that it increases.
     allow_nan : tuple of str
         Optional columns in which empty cells are allowed; they become NaN.
+    aliases : mapping of str to str
+        Other names a column may have (alias -> name), used when the name itself is absent.
 
     Returns
     -------
@@ -165,7 +174,7 @@ def read_numeric_csv(
     if not body:
         raise DataFileError(f"{name}: no header row; expected columns {', '.join(required)}")
     rows = list(csv.reader([line for _, line in body]))
-    index = _column_index(name, [h.strip() for h in rows[0]], required, optional)
+    index = _column_index(name, [h.strip() for h in rows[0]], required, optional, aliases)
     data, linenos = rows[1:], [n for n, _ in body[1:]]
     if len(data) < MIN_ROWS:
         raise DataFileError(f"{name}: needs at least {MIN_ROWS} data rows, found {len(data)}")

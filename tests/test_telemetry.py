@@ -425,6 +425,13 @@ def test_export_csv_and_parquet_one_row_per_sample(tmp_path):
         np.testing.assert_array_equal(cols["canopy_up_m"], traj.canopy_altitude_m)
     r = cli("export", str(path), "-o", str(tmp_path / "run.xlsx"))
     assert r.returncode == 2 and "use a .csv or .parquet" in r.stderr
+    # an exported run is a valid overlay as it is (its time column is t_s)
+    from chuteviz.viewer.overlay import load_reconstruction
+
+    recon = load_reconstruction(tmp_path / "run.csv")
+    np.testing.assert_allclose(recon.time_s, traj.time_s, rtol=1e-15, atol=1e-9)
+    np.testing.assert_allclose(recon.columns["pitch_deg"], np.degrees(traj.pitch_rad),
+                               rtol=1e-12, atol=1e-12)
 
 
 def test_write_mcap_of_a_finished_trajectory_reads_back_the_same(tmp_path, run):

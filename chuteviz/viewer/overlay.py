@@ -13,6 +13,9 @@ from chuteviz.csvtable import read_numeric_csv
 REQUIRED = ("time_s", "altitude_m")
 OPTIONAL = ("airspeed_m_s", "total_angle_of_attack_deg", "pitch_deg", "yaw_deg",
             "pitch_rate_deg_s", "yaw_rate_deg_s")
+#: ``chuteviz export`` names its time column ``t_s`` (the channels' field): an exported run
+#: overlays as it is.
+ALIASES = {"t_s": "time_s"}
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,6 @@ def load_reconstruction(path: str | Path) -> Reconstruction:
         or time that does not strictly increase.
     """
     tab = read_numeric_csv(path, required=REQUIRED, optional=OPTIONAL, increasing="time_s",
-                           allow_reversed=False, allow_nan=OPTIONAL)
+                           allow_reversed=False, allow_nan=OPTIONAL, aliases=ALIASES)
     name = tab.metadata.get("name") or Path(path).stem
     return Reconstruction(name, tab.metadata.get("source", ""), dict(tab.columns))
