@@ -226,6 +226,9 @@ def test_cli_profile_outputs(tmp_path):
         assert (out / name).stat().st_size > 0
     report = (out / "report.md").read_text()
     assert "simulated from the case's initial conditions: instability onset" in report
+    # modes.mcap is not a run's log: viewing it says what it is and where the replay is
+    r = _run("view", str(out / "modes.mcap"), "-o", str(tmp_path / "modes.rrd"))
+    assert r.returncode == 2 and "holds the linear modes of 'chuteviz stability'" in r.stderr
     # /chute/modes through an independent reader, against the profile at the run's altitude
     pytest.importorskip("mcap_protobuf")
     from mcap.reader import make_reader

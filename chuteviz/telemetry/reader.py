@@ -928,6 +928,10 @@ def read_log(path: str | Path) -> Log:
             raise EmptyLogError(f"{s.path}: the file is cut short before its channels were "
                                 f"written ({s.problem}): it holds no telemetry; the run was "
                                 "stopped as it started")
+        if found == chm.MODES.topic:
+            raise McapError(f"{s.path}: holds the linear modes of 'chuteviz stability' "
+                            f"({found}), not a run's telemetry; the stability.rrd beside it "
+                            "replays them with the run (docs/stability.md)")
         raise McapError(f"{s.path}: no chuteviz telemetry in this file (topics: {found})")
     return Log(s, topics)
 
