@@ -253,6 +253,8 @@ equations = ["consistent", "as-published"]
     ('[grid]\n"payload.mass_kg" = [1.0]\n', "base: required"),
     ('base = "baseline"\n[grid\n', "not valid TOML"),
     ('base = "baseline"\n[monte_carlo]\nn = 5\n', "the 5 draws would be identical runs"),
+    ('base = "baseline"\n[set]\n"payload.mass_kg" = 900.0\n[grid]\n"payload.mass_kg" = '
+     '[1000.0, 1300.0]\n', "payload.mass_kg: is both set (by [set] or --set) and varied"),
     ('base = "baseline"\n[set]\n"wind.turbulence.intensity" = "light"\n'
      '"wind.turbulence.seed" = 3\n[monte_carlo]\nn = 5\n', "would be identical runs"),
 ])

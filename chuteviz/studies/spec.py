@@ -301,6 +301,9 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpe
     n, disps = _monte_carlo(r, data)
     if {**grid, **zipped}.keys() & {d.key for d in disps}:
         r.fail("monte_carlo.dispersions", "a key cannot be both swept and dispersed")
+    for key in sorted(fixed.keys() & ({**grid, **zipped}.keys() | {d.key for d in disps})):
+        r.fail(key, "is both set (by [set] or --set) and varied; every case would take the "
+                    "varied value, so the set one would be ignored: drop one of them")
     ms = _table(r, data, "metrics")
     r.unknown("metrics.", ms, set(MetricSettings.__dataclass_fields__))
     values = {k: _number(v, f"{r.label}: metrics.{k}") for k, v in ms.items()}
