@@ -194,6 +194,8 @@ def _run(*args):
     (["--map", "payload.mass_kg=400:3000:3", "initial.pitch_deg=0:20:3"],
      "initial.pitch_deg: the linear modes do not depend on it"),
     (["--workers", "2"], "--workers applies to --map"),
+    (["--set", "payload.mass_kg=900", "--map", "payload.mass_kg=400:3000:3",
+      "canopy.diameter_m=20:40:3"], "--set payload.mass_kg and --map payload.mass_kg"),
     (["--band-km", "10:0"], "--band-km applies to --map"),
 ])
 def test_bad_stability_requests_give_one_line(args, words):

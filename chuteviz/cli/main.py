@@ -313,6 +313,13 @@ def cmd_stability(args) -> int:
                      overwrite=args.force)
     if args.map:
         x, y = (map_axis(a) for a in args.map)
+        from chuteviz.case import parse_assignment
+
+        fixed = dict(parse_assignment(a) for a in args.set or ())
+        for key in (x.key, y.key):
+            if key in fixed:
+                raise ChutevizError(f"--set {key} and --map {key}: the map's values would "
+                                    "replace the set one; drop one of them")
         band = km_band(args.band_km, "--band-km") if args.band_km else None
         t0 = time.perf_counter()
         if args.workers is not None and args.workers < 1:
