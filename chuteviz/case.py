@@ -767,6 +767,10 @@ def load_case(spec: str | Path, overrides: dict[str, Any] | list[str] | None = N
                 value = str(p)
             _set_path(data, key, value)
     if equations is not None:
+        if overrides and "equations" in overrides and overrides["equations"] != equations:
+            raise CaseError("equations", f"given twice, as an override "
+                            f"({overrides['equations']!r}) and as --equations ({equations!r}); "
+                            "give one", "override")
         data["equations"] = equations
     if "name" not in data:
         data["name"] = Path(str(spec)).stem

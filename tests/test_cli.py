@@ -52,6 +52,11 @@ def test_simulate_with_overrides_and_a_user_file():
     (["simulate", "baseline", "--set", "initial.altitude_m=95000"], "initial.altitude_m"),
     (["simulate", "baseline", "--set", "nonsense"], "KEY=VALUE"),
     (["simulate", "no-such-case"], "neither a preset"),
+    # one setting given twice, two ways, with different values: which one counts is unsaid
+    (["simulate", "baseline", "--equations", "as-published", "--set", "equations=consistent"],
+     "equations: given twice"),
+    (["resonance", "baseline", "--strouhal", "0.2", "--set", "resonance.strouhal=0.3"],
+     "--strouhal and --set resonance.strouhal set the same thing"),
 ])
 def test_bad_input_gives_one_line_and_exit_2(args, words):
     r = run(*args)

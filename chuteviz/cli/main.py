@@ -197,6 +197,13 @@ def cmd_resonance(args) -> int:
     if args.band and any(not b > 0 for b in args.band):
         raise ChutevizError(f"--band: thresholds must be > 0 % (got "
                             f"{', '.join(f'{b:g}' for b in args.band)})")
+    from chuteviz.case import parse_assignment
+
+    fixed = dict(parse_assignment(a) for a in args.set or ())
+    for flag, key, given in (("--strouhal", "resonance.strouhal", args.strouhal),
+                             ("--band", "resonance.bands_pct", args.band)):
+        if given and key in fixed:
+            raise ChutevizError(f"{flag} and --set {key} set the same thing; give one of them")
     if args.output:   # refuse an existing output before the work, not after it
         from chuteviz.outputs import claim_folder
         from chuteviz.reports.resonance import OUTPUT_FILES
