@@ -217,9 +217,13 @@ def test_simulate_warns_of_a_log_name_other_viewers_will_not_recognise(tmp_path)
                         "--screenshot run.png"),
     (["--screenshot", "shot.jpg"], "--screenshot shot.jpg: the screenshot is a PNG; name it "
                                    "shot.png"),
+    (["-o", "run.rrd", "--at", "100"], "--at applies to --screenshot (the time the picture "
+                                       "shows); a recording or viewer opens with the whole "
+                                       "run, and its time panel moves the cursor"),
 ])
-def test_view_refuses_a_name_that_promises_the_other_file(tmp_path, args, words):
-    """Before anything is read or written: no file appears under either name."""
+def test_view_refuses_options_that_would_not_do_what_they_say(tmp_path, args, words):
+    """A name that promises the other file, or a screenshot's time without a screenshot:
+    refused before anything is read or written, so no file appears."""
     r = run("view", "no-such-log.mcap", *args, cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip() == f"chuteviz: error: {words}"

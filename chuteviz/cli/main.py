@@ -153,6 +153,10 @@ def cmd_view(args) -> int:
     _check_view_names(args.output, args.screenshot)
     if args.at is not None:
         cli_args.finite(str(args.at), "--at", low=0.0)
+        if args.screenshot is None:
+            raise ChutevizError("--at applies to --screenshot (the time the picture shows); "
+                                "a recording or viewer opens with the whole run, and its "
+                                "time panel moves the cursor")
     if args.connect:
         cli_args.viewer_url(args.connect)
     result = replay(args.files, args.overlay, output=args.output, screenshot=args.screenshot,
