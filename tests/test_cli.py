@@ -57,6 +57,9 @@ def test_simulate_with_overrides_and_a_user_file():
      "equations: given twice"),
     (["resonance", "baseline", "--strouhal", "0.2", "--set", "resonance.strouhal=0.3"],
      "--strouhal and --set resonance.strouhal set the same thing"),
+    # log options with no log: they would do nothing
+    (["simulate", "baseline", "--compression", "zstd"], "--compression applies to a log"),
+    (["simulate", "baseline", "--chunk-s", "5"], "--chunk-s applies to a log"),
 ])
 def test_bad_input_gives_one_line_and_exit_2(args, words):
     r = run(*args)

@@ -49,7 +49,15 @@ def cmd_simulate(args) -> int:
     from chuteviz.simulation import simulate
 
     case = load_case(args.case, overrides=args.set, equations=args.equations)
-    cli_args.finite(str(args.chunk_s), "--chunk-s", low=1e-3)
+    for given, flag, needs in ((args.compression, "--compression", args.output),
+                               (args.chunk_s, "--chunk-s",
+                                args.output or args.live or args.connect)):
+        if given is not None and not needs:
+            raise ChutevizError(f"{flag} applies to a log (-o FILE.mcap)"
+                                + (" or a live viewer (--live, --connect)"
+                                   if flag == "--chunk-s" else ""))
+    chunk_s = 1.0 if args.chunk_s is None else args.chunk_s
+    cli_args.finite(str(chunk_s), "--chunk-s", low=1e-3)
     sinks = []
     if args.connect:
         cli_args.viewer_url(args.connect)
@@ -68,7 +76,7 @@ def cmd_simulate(args) -> int:
         if Path(args.case).is_file():
             extra[f"source/{Path(args.case).name}"] = Path(args.case).read_bytes()
         sinks.append(McapWriter(args.output, overwrite=args.force,
-                                compression=args.compression, attachments=extra))
+                                compression=args.compression or "lz4", attachments=extra))
     if args.output and Path(args.output).suffix.lower() != ".mcap":
         print(f"warning: -o {args.output}: the log is MCAP whatever its name; Foxglove and "
               "Rerun open logs by the .mcap extension", file=sys.stderr)
@@ -77,7 +85,7 @@ def cmd_simulate(args) -> int:
     # on a terminal, a run that takes more than 2 s shows its progress; segments of 10 s
     # when nothing else asks for segments (they do not change the steps or the numbers)
     progress = RunProgress(case.name) if sys.stderr.isatty() else None
-    segment_s = args.chunk_s if sinks else (10.0 if progress else None)
+    segment_s = chunk_s if sinks else (10.0 if progress else None)
     # a log holds every sample; memory holds 20 Hz of them, for the summary (docs/telemetry.md)
     try:
         traj = simulate(case, sinks=sinks, retain_hz=SUMMARY_RATE_HZ if args.output else None,
@@ -418,9 +426,9 @@ def _add_simulate(sub) -> None:
     p.add_argument("-o", "--output", metavar="FILE.mcap",
                    help="stream the run's telemetry to this MCAP file while integrating")
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
-    p.add_argument("--compression", choices=("lz4", "zstd"), default="lz4",
+    p.add_argument("--compression", choices=("lz4", "zstd"), default=None,
                    help="MCAP chunk compression (default lz4)")
-    p.add_argument("--chunk-s", type=float, default=1.0, metavar="SECONDS",
+    p.add_argument("--chunk-s", type=float, default=None, metavar="SECONDS",
                    help="simulated seconds per MCAP chunk (default 1): what a killed run "
                         "can lose at most, besides the segment being integrated; longer "
                         "chunks write a little faster (docs/telemetry.md)")
