@@ -60,6 +60,8 @@ def test_simulate_with_overrides_and_a_user_file():
     # log options with no log: they would do nothing
     (["simulate", "baseline", "--compression", "zstd"], "--compression applies to a log"),
     (["simulate", "baseline", "--chunk-s", "5"], "--chunk-s applies to a log"),
+    (["sweep", "examples/sweeps/payload-mass.toml", "-o", "/nonexistent-chuteviz/out",
+      "--dask", "tcp://127.0.0.1:1", "--workers", "2"], "--workers applies to the local pool"),
 ])
 def test_bad_input_gives_one_line_and_exit_2(args, words):
     r = run(*args)

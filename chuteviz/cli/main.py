@@ -280,6 +280,9 @@ def cmd_sweep(args) -> int:
     spec = load_sweep(args.file, args.set)
     if args.workers is not None and args.workers < 1:
         raise ChutevizError(f"--workers: must be at least 1 (got {args.workers})")
+    if args.workers is not None and args.dask:
+        raise ChutevizError("--workers applies to the local pool; a Dask scheduler runs the "
+                            "cases on its own workers (size the cluster instead)")
     workers = args.workers or available_cpus()
     if args.dask:
         _warn_dask(args.dask)
