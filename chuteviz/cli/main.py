@@ -49,13 +49,11 @@ def cmd_simulate(args) -> int:
     from chuteviz.simulation import simulate
 
     case = load_case(args.case, overrides=args.set, equations=args.equations)
-    for given, flag, needs in ((args.compression, "--compression", args.output),
-                               (args.chunk_s, "--chunk-s",
-                                args.output or args.live or args.connect)):
-        if given is not None and not needs:
-            raise ChutevizError(f"{flag} applies to a log (-o FILE.mcap)"
-                                + (" or a live viewer (--live, --connect)"
-                                   if flag == "--chunk-s" else ""))
+    if args.compression is not None and not args.output:
+        raise ChutevizError("--compression applies to a log (-o FILE.mcap)")
+    if args.chunk_s is not None and not (args.output or args.live or args.connect):
+        raise ChutevizError("--chunk-s applies to a log (-o FILE.mcap) or a live viewer "
+                            "(--live, --connect)")
     chunk_s = 1.0 if args.chunk_s is None else args.chunk_s
     cli_args.finite(str(chunk_s), "--chunk-s", low=1e-3)
     sinks = []
