@@ -391,7 +391,7 @@ def test_a_different_sweep_in_the_same_folder_is_refused(serial_run, tmp_path):
 
     with pytest.raises(ChutevizError, match="different sweep"):
         run_sweep(other, tmp / "out")
-    with_set = load_sweep(tmp / "sweep.toml", ["payload.mass_kg=1000"])  # same file, --set
+    with_set = load_sweep(tmp / "sweep.toml", ["payload.inertia_kg_m2=1700"])  # same file, --set
     with pytest.raises(ChutevizError, match="different sweep"):
         run_sweep(with_set, tmp / "out")
     assert (tmp / "out" / "results.csv").exists()  # nothing lost
