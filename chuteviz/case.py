@@ -444,8 +444,8 @@ def _field_value(f: dataclasses.Field, tp, raw, key: str):
 def check_case(case: "Case") -> None:
     """Apply every check :func:`load_case` applies to a file to a case built in Python
     (constructed directly, or changed with ``dataclasses.replace``, which bypass them): each
-    field's type, finiteness, own check and magnitude, then the whole-case checks. The
-    simulator, the linear model and the resonance analysis call it before they use a case,
+    field's type, finiteness, own check and magnitude, then the whole-case checks.
+    ``simulate``, ``stability_modes`` and ``stability_map`` call it before they use a case,
     so that a negative mass set this way is refused rather than integrated.
 
     Raises
