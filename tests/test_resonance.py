@@ -150,6 +150,12 @@ def test_case_studies_give_their_verdicts():
     assert msl.closest_margin_pct > 100.0
     drop = ra.analyse(chuteviz.simulate(load_case("droptest-ringsail")))
     assert drop.bands[20.0] and drop.bands[20.0][0][0] < 6000.0
+    # thresholds in any order, repeated: each once, smallest first, the same bands
+    again = ra.analyse(chuteviz.simulate(load_case("droptest-ringsail")),
+                       thresholds_pct=[30.0, 20.0, 20.0])
+    assert again.thresholds_pct == (20.0, 30.0) and again.bands == drop.bands
+    assert [v.split(":")[0] for v in again.verdict()[:2]] == ["|margin| <= 20%",
+                                                             "|margin| <= 30%"]
     i = np.argmin(np.abs(drop.trajectory["altitude_m"] - 19000.0))
     assert drop.trajectory["frequency_margin_pct"][i] > 50.0
 

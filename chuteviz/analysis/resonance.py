@@ -263,7 +263,8 @@ def analyse(traj: Trajectory, *, strouhal: float | None = None,
     """The whole Section IV analysis of a trajectory and its case."""
     case = require_trajectory(traj, "resonance").case
     ins = resonance_inputs(case, strouhal)
-    thr = tuple(thresholds_pct) if thresholds_pct else case.resonance.bands_pct
+    # each threshold once, smallest first, whatever order (or repeats) they came in
+    thr = tuple(sorted(set(thresholds_pct or case.resonance.bands_pct)))
     if any(not t > 0 for t in thr):
         raise ChutevizError(f"resonance bands: thresholds must be > 0 % (got "
                             f"{', '.join(map(str, thr))})")
