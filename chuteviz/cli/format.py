@@ -66,13 +66,14 @@ class RunProgress:
     def __init__(self, name: str, stream=None, after_s: float = 2.0):
         self.name = name
         self.stream = sys.stderr if stream is None else stream
+        self.tty = self.stream.isatty()
         self.start = time.perf_counter()
         self.next = self.start + after_s
         self.shown = False
 
     def __call__(self, t_s: float, altitude_m: float) -> None:
         now = time.perf_counter()
-        if now < self.next or not self.stream.isatty():
+        if not self.tty or now < self.next:
             return
         self.next = now + 0.5
         self.shown = True

@@ -28,6 +28,23 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
+def _set_keys(args) -> set[str]:
+    """The case keys the command's ``--set KEY=VALUE`` options name."""
+    from chuteviz.case import parse_assignment
+
+    return {parse_assignment(a)[0] for a in args.set or ()}
+
+
+def _warn_name(flag: str, path: str, suffix: str, what: str, readers: str) -> None:
+    """Warn of an output whose name other tools will not recognise: it is ``what``
+    whatever its name, and ``readers`` open such files by ``suffix``."""
+    from pathlib import Path
+
+    if Path(path).suffix.lower() != suffix:
+        print(f"warning: {flag} {path}: the {what} whatever its name; {readers} by the "
+              f"{suffix} extension", file=sys.stderr)
+
+
 def cmd_cases(args) -> int:
     names = preset_names()
     width = max(len(n) for n in names)
@@ -75,9 +92,8 @@ def cmd_simulate(args) -> int:
             extra[f"source/{Path(args.case).name}"] = Path(args.case).read_bytes()
         sinks.append(McapWriter(args.output, overwrite=args.force,
                                 compression=args.compression or "lz4", attachments=extra))
-    if args.output and Path(args.output).suffix.lower() != ".mcap":
-        print(f"warning: -o {args.output}: the log is MCAP whatever its name; Foxglove and "
-              "Rerun open logs by the .mcap extension", file=sys.stderr)
+    if args.output:
+        _warn_name("-o", args.output, ".mcap", "log is MCAP", "Foxglove and Rerun open logs")
     _warn_step_count(case)
     compile_kernels()
     # on a terminal, a run that takes more than 2 s shows its progress; segments of 10 s
@@ -146,9 +162,8 @@ def _check_view_names(output: str | None, screenshot: str | None) -> None:
     if suffix in (".png", ".jpg", ".jpeg"):
         raise ChutevizError(f"-o {output}: -o writes the Rerun recording (.rrd); for a "
                             f"picture, use --screenshot {Path(output).with_suffix('.png')}")
-    if suffix != ".rrd":
-        print(f"warning: -o {output}: the recording is .rrd whatever its name; the Rerun "
-              "viewer opens recordings by the .rrd extension", file=sys.stderr)
+    _warn_name("-o", output, ".rrd", "recording is .rrd",
+               "the Rerun viewer opens recordings")
 
 
 def cmd_view(args) -> int:
@@ -207,9 +222,7 @@ def cmd_resonance(args) -> int:
     if args.band and any(not b > 0 for b in args.band):
         raise ChutevizError(f"--band: thresholds must be > 0 % (got "
                             f"{', '.join(f'{b:g}' for b in args.band)})")
-    from chuteviz.case import parse_assignment
-
-    fixed = dict(parse_assignment(a) for a in args.set or ())
+    fixed = _set_keys(args)
     for flag, key, given in (("--strouhal", "resonance.strouhal", args.strouhal),
                              ("--band", "resonance.bands_pct", args.band)):
         if given and key in fixed:
@@ -333,9 +346,7 @@ def cmd_stability(args) -> int:
                      overwrite=args.force)
     if args.map:
         x, y = (map_axis(a) for a in args.map)
-        from chuteviz.case import parse_assignment
-
-        fixed = dict(parse_assignment(a) for a in args.set or ())
+        fixed = _set_keys(args)
         for key in (x.key, y.key):
             if key in fixed:
                 raise ChutevizError(f"--set {key} and --map {key}: the map's values would "

@@ -299,9 +299,10 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpe
     fixed.update(parse_assignment(s) for s in overrides or [])
     grid, zipped = _swept(r, data)
     n, disps = _monte_carlo(r, data)
-    if {**grid, **zipped}.keys() & {d.key for d in disps}:
+    swept, dispersed = {**grid, **zipped}.keys(), {d.key for d in disps}
+    if swept & dispersed:
         r.fail("monte_carlo.dispersions", "a key cannot be both swept and dispersed")
-    for key in sorted(fixed.keys() & ({**grid, **zipped}.keys() | {d.key for d in disps})):
+    for key in sorted(fixed.keys() & (swept | dispersed)):
         r.fail(key, "is both set (by [set] or --set) and varied; every case would take the "
                     "varied value, so the set one would be ignored: drop one of them")
     ms = _table(r, data, "metrics")
