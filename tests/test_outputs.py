@@ -193,6 +193,16 @@ def test_a_lost_dask_scheduler_is_named_as_such():
     assert "needs chuteviz installed" in install
 
 
+def _ctrl_c_reaches_it() -> None:
+    """``preexec_fn`` of the Ctrl-C tests: the command starts with SIGINT's default action,
+    as under a terminal, so that Python handles it. A test run started in the background by
+    a shell without job control inherits SIGINT ignored, and Python keeps it ignored: then
+    no Ctrl-C (real or simulated by ``_thread.interrupt_main``) reaches the command at all."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_in_a_weakref_callback_still_ends_the_command_quietly():
     """A Ctrl-C that lands in a weakref callback (numba's type cache has them while it
     loads) is one Python prints as "Exception ignored ... Traceback" and then forgets. The
@@ -216,7 +226,7 @@ cli.main = run
 sys.exit(main(["cases"]))
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO,
-                       timeout=60)
+                       timeout=60, preexec_fn=_ctrl_c_reaches_it)
     assert r.returncode == 130 and r.stderr == "chuteviz: interrupted\n", r.stderr
 
 
@@ -228,7 +238,8 @@ def test_ctrl_c_while_the_cli_loads_is_quiet():
     seen = 0
     for delay in (0.15, 0.3, 0.5, 0.8):
         p = subprocess.Popen([sys.executable, "-m", "chuteviz", "stability", "baseline"],
-                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=_ctrl_c_reaches_it)
         time.sleep(delay)
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
