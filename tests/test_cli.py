@@ -215,6 +215,11 @@ def test_simulate_warns_of_a_log_name_other_viewers_will_not_recognise(tmp_path)
     assert run("view", str(tmp_path / "run.txt"), "-o", str(rrd)).returncode == 0
     r = run("simulate", str(rrd))
     assert r.returncode == 2 and "it looks like a Rerun recording, .rrd" in r.stderr
+    # a folder is refused in one line, with no warning about its name first
+    r = run("simulate", "pitch-10", "-o", str(tmp_path))
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"chuteviz: error: {tmp_path} is a folder, not a file: give a " \
+                               "file name"
 
 
 @pytest.mark.parametrize("args,words", [

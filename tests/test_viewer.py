@@ -222,6 +222,9 @@ def test_overlay_of_two_runs_and_a_reconstruction(logged, tmp_path):
      "column 'time_s', line 4: values must be strictly increasing"),
     ("time_s,altitude_m\n2,1000\n1,990\n",
      "column 'time_s', line 3: values must be strictly increasing"),
+    ("time_s;altitude_m\n0;1000\n1;990\n",
+     "its header is separated by semicolons: separate the columns with commas"),
+    ("time_s\taltitude_m\n0\t1000\n1\t990\n", "its header is separated by tabs"),
 ])
 def test_bad_reconstruction_csv_names_column_and_row(logged, tmp_path, body, words):
     _, logs = logged

@@ -40,7 +40,7 @@ def _warn_name(flag: str, path: str, suffix: str, what: str, readers: str) -> No
     whatever its name, and ``readers`` open such files by ``suffix``."""
     from pathlib import Path
 
-    if Path(path).suffix.lower() != suffix:
+    if Path(path).suffix.lower() != suffix and not Path(path).is_dir():  # a folder is refused
         print(f"warning: {flag} {path}: the {what} whatever its name; {readers} by the "
               f"{suffix} extension", file=sys.stderr)
 
