@@ -47,6 +47,7 @@ def _files(d: Path) -> dict[str, Path]:
     put("thrust.csv", b"# source: test\nalpha_deg,c_t,c_n\n0,-0.6,0\n180,0.6,0\n")
     (d / "folder.csv").mkdir()
     put("binary.toml", bytes(range(256)))
+    put("semicolons.csv", b"time_s;altitude_m\n0;1000\n1;990\n")
     return f
 
 
@@ -76,6 +77,9 @@ def inputs(d: Path) -> list[tuple[str, list[str], str]]:
          "output_rate_hz"),
         ("case values", ["simulate", "baseline", "--set", "canopy.aero=/etc/passwd"],
          "not a row of column names"),
+        ("case values", ["simulate", "baseline", "--set", "wind.altitude_m=[0, 90000]",
+                         "--set", "wind.east_m_s=[0, 1500]", "--set", "wind.north_m_s=[0, 0]"],
+         "no measured wind is faster"),
         ("CLI arguments", ["stability", "baseline", "--altitudes-km", "0:80:1e12"],
          "more than"),
         ("CLI arguments", ["view", log, "--at", "nan", "--screenshot", d / "x.png"], "finite"),
@@ -102,6 +106,8 @@ def inputs(d: Path) -> list[tuple[str, list[str], str]]:
          "cannot write"),
         ("output targets", ["export", log, "-o", d / "folder.csv", "--force"],
          "is a folder, not a file"),
+        ("logs", ["view", log, "--overlay", f["semicolons.csv"], "-o", d / "s.rrd"],
+         "separated by semicolons"),
         ("logs", ["info", f["empty.mcap"]], "empty"),
         ("logs", ["export", f["empty.mcap"], "-o", d / "e.csv"], "empty"),
         ("logs", ["resonance", d / "first-second.mcap"], "holds no samples"),

@@ -177,13 +177,30 @@ class InitialSpec:
     yaw_rate_deg_s: float = _spec(0.0, None, "P, body rate about X [deg/s]")
 
 
+#: The fastest wind a case may give [m/s] (representative bound, for catching unit slips such
+#: as ft/s or km/h typed as m/s): the fastest wind measured at the surface is 113 m/s
+#: (Barrow Island, 1996, WMO), jet-stream cores reach about 110 m/s, and 200 m/s is Mach
+#: 0.7 near the tropopause and about 0.9 near the surface of Mars (a = 226 m/s at 210 K).
+#: Applies to the profile's horizontal speed, each gust's magnitude and the turbulence RMS.
+MAX_WIND_M_S = 200.0
+
+
+def _wind_speed(v):
+    if v < 0:
+        return f"must be >= 0 m/s (got {v:g})"
+    if v > MAX_WIND_M_S:
+        return (f"must be at most {MAX_WIND_M_S:g} m/s (got {v:g}; no measured wind is "
+                "faster): check the units (m/s)")
+    return None
+
+
 @dataclass(frozen=True)
 class GustSpec:
     """A discrete gust, switched on when the CG first descends through ``onset_altitude_m``."""
 
     onset_altitude_m: float = _spec(20000.0, _positive("m"),
                                     "CG altitude above the ground that triggers it [m]")
-    magnitude_m_s: float = _spec(1.0, _nonneg("m/s"), "peak horizontal wind speed [m/s]")
+    magnitude_m_s: float = _spec(1.0, _wind_speed, "peak horizontal wind speed [m/s]")
     direction_deg: float = _spec(0.0, None,
                                  "azimuth the air moves toward, clockwise from north [deg]")
     shape: str = _spec("1-cosine", _one_of(GUST_SHAPES), "1-cosine, step or ramp")
@@ -220,7 +237,7 @@ class TurbulenceSpec:
                        "dryden: MIL-F-8785C / MIL-HDBK-1797 spectra, scales and intensities")
     intensity: str = _spec("none", _one_of(TURBULENCE_INTENSITIES),
                            "none, light, moderate or severe (MIL-F-8785C 3.7.2)")
-    sigma_m_s: float = _spec(0.0, _nonneg("m/s"),
+    sigma_m_s: float = _spec(0.0, _wind_speed,
                              "RMS intensity of every component at every altitude [m/s]; "
                              "0 = by intensity")
     seed: int = _spec(0, _seed_check, "seed of the field's numpy.random.Generator")

@@ -19,10 +19,10 @@ def folder(tmp_path_factory):
     return d, bad_inputs.inputs(d)
 
 
-@pytest.mark.parametrize("k", range(34))
+@pytest.mark.parametrize("k", range(36))
 def test_bad_input_is_one_line(folder, k):
     d, cases = folder
-    assert len(cases) == 34
+    assert len(cases) == 36
     cat, argv, words = cases[k]
     code, err = bad_inputs.run_one(argv)
     assert bad_inputs.judge(code, err, words) == "one-line", (cat, argv, code, err)

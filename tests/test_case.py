@@ -97,6 +97,10 @@ def test_step_gust_may_persist_forever():
     ({"payload.mass_kg": math.nan}, "payload.mass_kg", "must be finite"),
     ({"wind.gusts": [{"shape": "square"}]}, "wind.gusts[0].shape", "must be one of"),
     ({"atmosphere": "mars-glenn"}, "atmosphere", "is the Mars atmosphere"),
+    # winds beyond MAX_WIND_M_S (200 m/s; the fastest measured is 113 m/s): a unit slip
+    ({"wind.gusts": [{"magnitude_m_s": 250}]}, "wind.gusts[0].magnitude_m_s",
+     "must be at most 200 m/s (got 250; no measured wind is faster): check the units"),
+    ({"wind.turbulence.sigma_m_s": 201}, "wind.turbulence.sigma_m_s", "at most 200 m/s"),
 ])
 def test_bad_values_name_the_key(override, key, words):
     with pytest.raises(CaseError) as err:
@@ -127,6 +131,28 @@ def test_simulation_time_checks_name_the_key():
     with pytest.raises(CaseError, match="wind.altitude_m"):
         chuteviz.simulate(load_case("baseline", overrides={
             "wind.altitude_m": [0, 1000], "wind.east_m_s": [1, 2], "wind.north_m_s": [0, 0]}))
+
+
+def test_a_wind_faster_than_any_measured_is_refused(tmp_path):
+    """The profile's horizontal speed (east and north together), inline or from a CSV, is
+    bounded by MAX_WIND_M_S; 200 m/s itself is accepted."""
+    from chuteviz.case import MAX_WIND_M_S
+
+    inline = {"wind.altitude_m": [0, 30000, 90000], "wind.north_m_s": [0, 0, 0]}
+    ok = load_case("baseline", overrides={**inline, "wind.east_m_s": [0, 200, 0],
+                                          "initial.altitude_m": 3000})
+    assert chuteviz.simulate(ok).termination == "impact"
+    # 150 east and 150 north is 212 m/s
+    csv = tmp_path / "wind.csv"
+    csv.write_text("altitude_m,east_m_s,north_m_s\n0,0,0\n50000,150,150\n90000,0,0\n")
+    for override, key, where in (
+            ({**inline, "wind.east_m_s": [0, 1500, 0]}, "wind.east_m_s, wind.north_m_s",
+             "at 30000 m is 1500 m/s"),
+            ({"wind.profile": str(csv)}, "wind.profile", "at 50000 m is 212.1 m/s")):
+        with pytest.raises(CaseError) as err:
+            chuteviz.simulate(load_case("baseline", overrides=override))
+        assert err.value.key == key and where in str(err.value)
+        assert f"above {MAX_WIND_M_S:g} m/s (no measured wind is faster)" in str(err.value)
 
 
 def test_default_case_is_the_baseline_system():

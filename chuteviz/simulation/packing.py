@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from chuteviz.case import Case
+from chuteviz.case import MAX_WIND_M_S, Case
 from chuteviz.errors import AtmosphereRangeError, CaseError
 from chuteviz.physics import aero, atmosphere, mass, shedding, turbulence
 from chuteviz.physics import dynamics as dyn
@@ -259,6 +259,13 @@ def _profile(case: Case, top_m: float) -> np.ndarray | None:
         key = "wind.altitude_m"
     else:
         return None
+    speed = np.hypot(wind[:, 1], wind[:, 2])
+    if np.any(speed > MAX_WIND_M_S):
+        i = int(np.argmax(speed > MAX_WIND_M_S))
+        raise CaseError("wind.profile" if w.profile else "wind.east_m_s, wind.north_m_s",
+                        f"the wind at {wind[i, 0]:g} m is {speed[i]:.4g} m/s, above "
+                        f"{MAX_WIND_M_S:g} m/s (no measured wind is faster): check the units "
+                        "(m/s)")
     if wind[0, 0] > 0.0 or wind[-1, 0] < top_m:
         raise CaseError(key, f"the wind profile covers {wind[0, 0]:g} to {wind[-1, 0]:g} m "
                         f"but the system flies from 0 to {top_m:g} m; extend it (no "
