@@ -217,6 +217,20 @@ def test_trajectory_is_immutable(baseline):
     assert baseline.summary().termination == "impact"
 
 
+def test_a_missing_column_says_what_to_use(baseline):
+    """Columns are SI: asking for degrees points at the radian column; a near miss lists
+    the close names. The repr is one line, not the whole case."""
+    with pytest.raises(KeyError, match=r"use numpy.degrees\(traj\['pitch_rad'\]\)"):
+        _ = baseline["pitch_deg"]
+    with pytest.raises(AttributeError, match=r"pitch_rate_rad_s"):
+        _ = baseline.pitch_rate_deg_s
+    with pytest.raises(KeyError, match="did you mean 'altitude_m'"):
+        _ = baseline["altitude"]
+    r = repr(baseline)
+    assert r.startswith("<Trajectory 'baseline': consistent equations, ")
+    assert f"{len(baseline)} samples" in r and r.endswith(", impact>") and "\n" not in r
+
+
 def test_optional_gust_fluid_acceleration_term_by_hand():
     """wind.gust_fluid_acceleration adds F = m_app dw/dt at the canopy. Reference, written
     here: for a 1-cosine gust, dw/dt = (A/2)(2 pi/T) sin(2 pi tau/T); at trim (body axes =

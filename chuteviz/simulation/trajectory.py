@@ -178,10 +178,19 @@ class Trajectory:
         try:
             return cols[name]
         except KeyError:
-            raise AttributeError(f"Trajectory has no column {name!r}") from None
+            raise AttributeError(_no_column(name, cols)) from None
 
     def __getitem__(self, name: str) -> np.ndarray:
-        return self.columns[name]
+        try:
+            return self.columns[name]
+        except KeyError:
+            raise KeyError(_no_column(name, self.columns)) from None
+
+    def __repr__(self) -> str:
+        t = self.columns.get("time_s")
+        span = f", {t[0]:g}-{t[-1]:g} s" if t is not None and len(t) else ""
+        return (f"<Trajectory {self.case.name!r}: {self.equations} equations, "
+                f"{len(self) if t is not None else 0} samples{span}, {self.termination}>")
 
     def __len__(self) -> int:
         return len(self.columns["time_s"])
@@ -250,6 +259,22 @@ class Trajectory:
             undefined_fn_fraction=float(np.mean(~np.isfinite(fn))) if len(fn) else 0.0,
             solver=self.solver,
         )
+
+
+def _no_column(name: str, columns: Mapping[str, np.ndarray]) -> str:
+    """What to say for a column that is not there: columns are SI, so an angle in degrees is
+    its ``_rad`` column; otherwise the closest names."""
+    import difflib
+
+    if not isinstance(name, str):
+        return f"Trajectory columns are named by strings, not {type(name).__name__}"
+    msg = f"Trajectory has no column {name!r}"
+    si = name.replace("_deg", "_rad")
+    if si != name and si in columns:
+        return f"{msg}: columns are SI; use numpy.degrees(traj[{si!r}])"
+    close = difflib.get_close_matches(name, list(columns), n=3, cutoff=0.6)
+    return msg + (f"; did you mean {', '.join(repr(c) for c in close)}?" if close
+                  else "; traj.names lists them")
 
 
 def require_trajectory(obj: Any, what: str) -> Trajectory:
