@@ -226,6 +226,38 @@ def test_overlay_of_two_runs_and_a_reconstruction(logged, tmp_path):
      "its header is separated by semicolons: separate the columns with commas"),
     ("time_s\taltitude_m\n0\t1000\n1\t990\n", "its header is separated by tabs"),
 ])
+def _static_colors(store, entity: str) -> list[int]:
+    """The RGBA colours (as 0xRRGGBBAA) a static LineStrips3D was logged with (read beside
+    its temporal siblings: a query of static data alone has no rows on a timeline)."""
+    table = store.reader(index="sim_time",
+                         contents=entity.rsplit("/", 1)[0] + "/**").to_arrow_table()
+    col = f"{entity}:LineStrips3D:colors"
+    return [int(c) for c in table[col].to_pylist()[0]]
+
+
+def test_world_path_is_coloured_by_band_alone_and_by_run_when_compared(logged, recording,
+                                                                      tmp_path):
+    """One run: the path's altitude bands in BAND_COLORS; several: each path in its run's
+    colour (RUN_COLORS), as the phase traces are, so the runs can be told apart."""
+    from rerun.chunk import RrdReader
+
+    from chuteviz.viewer.recording import BAND_COLORS, RUN_COLORS
+
+    def rgba(c):
+        return (c[0] << 24) | (c[1] << 16) | (c[2] << 8) | 0xFF
+
+    rrd, traj = recording
+    store = RrdReader(str(rrd)).store().stream().collect()
+    assert traj.altitude_m[0] < 10e3  # the short run stays in the lowest band
+    assert _static_colors(store, "/world/pitch/path") == [rgba(BAND_COLORS[2])]
+    d, logs = logged
+    cmp = tmp_path / "cmp.rrd"
+    viewer.replay([logs["pitch"], logs["cone"]], output=cmp)
+    store = RrdReader(str(cmp)).store().stream().collect()
+    for i, name in enumerate(("01-pitch", "02-cone")):
+        assert _static_colors(store, f"/world/{name}/path") == [rgba(RUN_COLORS[i])], name
+
+
 def test_bad_reconstruction_csv_names_column_and_row(logged, tmp_path, body, words):
     _, logs = logged
     bad = tmp_path / "bad.csv"

@@ -343,13 +343,15 @@ def _points(rec, path, idx, positions, colors=None):
 
 def log_world_path(rec: rr.RecordingStream, style: RunStyle, traj: Trajectory,
                    vscale: float, max_points: int = 4000) -> None:
-    """The whole descent path, once, as three strips coloured by altitude band, with the
-    release and landing points labelled."""
+    """The whole descent path, once, as three strips coloured by altitude band (or, when
+    several runs are compared, one strip in the run's colour, as their phase traces are),
+    with the release and landing points labelled."""
     step = max(1, len(traj) // max_points)
     h = traj.altitude_m
     pts = np.column_stack([traj.cg_east_m, traj.cg_north_m, h / vscale])
     strips, colors = [], []
-    for lo, hi, _, color in BANDS:
+    for lo, hi, _, color in (BANDS if style.band_colored else
+                             ((-np.inf, np.inf, "", style.color),)):
         sel = np.flatnonzero((h >= lo) & (h < hi))
         if len(sel) > 1:
             strips.append(pts[sel[::step].tolist() + [sel[-1]]])
@@ -399,7 +401,7 @@ def log_resonance_marks(rec: rr.RecordingStream, style: RunStyle, traj: Trajecto
             strips.append(pts[seg[:: max(1, len(seg) // 500)]])
     if strips and style.in_3d:
         rec.log(f"/world/{style.name}/resonance_band", rr.LineStrips3D(
-            strips, colors=[MARGIN_BAND_COLOR], radii=[-3.0],
+            strips, colors=[MARGIN_BAND_COLOR], radii=[-1.5 if style.sweep else -3.0],
             labels=["PVS resonance band"] if style.text_labels else None),
             static=True)
     text = [f"### {style.name}: vortex-shedding resonance (St = {traj.strouhal[0]:g})", ""]
