@@ -44,6 +44,8 @@ def _files(d: Path) -> dict[str, Path]:
     put("empty.mcap", b"")
     put("ok.toml", sweep + b'[grid]\n"payload.mass_kg" = [1000.0]\n')
     put("mc-copies.toml", sweep + b"[monte_carlo]\nn = 10\n")
+    put("mc-negative.toml", sweep + mc + b'"payload.mass_kg" = { distribution = "normal", '
+                                         b"mean = 300.0, std = 200.0 }\n")
     put("thrust.csv", b"# source: test\nalpha_deg,c_t,c_n\n0,-0.6,0\n180,0.6,0\n")
     (d / "folder.csv").mkdir()
     put("binary.toml", bytes(range(256)))
@@ -69,6 +71,8 @@ def inputs(d: Path) -> list[tuple[str, list[str], str]]:
         ("case and sweep files", ["sweep", f["metric-negative.toml"], "-o", d / "o8"], "> 0"),
         ("case and sweep files", ["sweep", f["mc-copies.toml"], "-o", d / "o10"],
          "identical runs"),
+        ("case and sweep files", ["sweep", f["mc-negative.toml"], "-o", d / "o11"],
+         "use a truncated-normal"),
         ("case values", ["simulate", "baseline", "--set", f"canopy.aero={f['thrust.csv']}"],
          "must be > 0"),
         ("case values", ["simulate", "baseline", "--set", "canopy.diameter_m=1e300"],

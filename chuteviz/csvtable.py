@@ -77,12 +77,12 @@ def _header_words(header: list[str]) -> str:
     names, never the text of an arbitrary file (an error must not echo, say, /etc/passwd)."""
     import re
 
-    names = [h for h in header if re.fullmatch(r"[A-Za-z][A-Za-z0-9_./-]{0,39}", h.strip())]
-    if len(header) == 1:
+    word = re.compile(r"[A-Za-z][A-Za-z0-9_./-]{0,39}")
+    names = [h for h in header if word.fullmatch(h.strip())]
+    if len(header) == 1:  # a spreadsheet's export with another separator
         for sep, what in ((";", "semicolons"), ("\t", "tabs"), ("|", "bars")):
             parts = header[0].split(sep)
-            if len(parts) > 1 and all(re.fullmatch(r"[A-Za-z][A-Za-z0-9_./-]{0,39}",
-                                                   w.strip()) for w in parts):
+            if len(parts) > 1 and all(word.fullmatch(w.strip()) for w in parts):
                 return f"its header is separated by {what}: separate the columns with commas"
     if not header or len(names) < len(header):
         return "its first line is not a row of column names"

@@ -257,6 +257,17 @@ equations = ["consistent", "as-published"]
      '[1000.0, 1300.0]\n', "payload.mass_kg: is both set (by [set] or --set) and varied"),
     ('base = "baseline"\n[set]\n"wind.turbulence.intensity" = "light"\n'
      '"wind.turbulence.seed" = 3\n[monte_carlo]\nn = 5\n', "would be identical runs"),
+    # a support reaching past the key's valid range: those draws would fail, not run
+    ('base = "baseline"\n[monte_carlo]\nn = 10\n[monte_carlo.dispersions]\n'
+     '"payload.mass_kg" = { distribution = "uniform", low = -500.0, high = 1500.0 }\n',
+     "payload.mass_kg: low = -500: must be > 0 kg"),
+    ('base = "baseline"\n[monte_carlo]\nn = 10\n[monte_carlo.dispersions]\n'
+     '"canopy.projected_diameter_ratio" = { distribution = "truncated-normal", mean = 0.7, '
+     'std = 0.1, low = 0.5, high = 1.1 }\n', "high = 1.1: must be in (0, 1]"),
+    ('base = "baseline"\n[monte_carlo]\nn = 10\n[monte_carlo.dispersions]\n'
+     '"payload.mass_kg" = { distribution = "normal", mean = 300.0, std = 200.0 }\n',
+     "mean - 3 std = -300: must be > 0 kg (got -300); give a positive value; 0.13 % of draws "
+     "lie beyond it and would fail: use a truncated-normal"),
 ])
 def test_bad_sweep_file_gives_one_line(tmp_path, text, words):
     path = _write(tmp_path, text)
@@ -273,18 +284,20 @@ def test_bad_sweep_file_gives_one_line(tmp_path, text, words):
 
 @pytest.mark.cli
 def test_a_sweep_whose_every_case_fails_exits_2_with_one_line(tmp_path):
-    """Dispersions that draw only negative masses: every case fails its case check. The
-    results, summary and journal are written, no figures (nothing to draw), and the command
-    ends with one error line naming the first failure, exit 2 (a partial failure stays 0)."""
+    """Release altitudes that put the canopy above the atmosphere's top: every case fails
+    when it is packed (a value the case itself accepts, so the file loads). The results,
+    summary and journal are written, no figures (nothing to draw), and the command ends with
+    one error line naming the first failure, exit 2 (a partial failure stays 0)."""
     path = _write(tmp_path, 'base = "baseline"\n[monte_carlo]\nn = 2\n'
-                            '[monte_carlo.dispersions]\n"payload.mass_kg" = '
-                            '{ distribution = "uniform", low = -2000.0, high = -1000.0 }\n')
+                            '[monte_carlo.dispersions]\n"initial.altitude_m" = '
+                            '{ distribution = "uniform", low = 90000.0, high = 95000.0 }\n')
     out = tmp_path / "out"
     r = subprocess.run([sys.executable, "-m", "chuteviz", "sweep", str(path), "-o", str(out),
                         "--workers", "1"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     errors = [ln for ln in r.stderr.splitlines() if ln.startswith("chuteviz: error:")]
-    assert len(errors) == 1 and "every case failed" in errors[0] and "must be > 0" in errors[0]
+    assert len(errors) == 1 and "every case failed" in errors[0]
+    assert "above the top of the 'us1976' atmosphere" in errors[0]
     assert "2 cases (2 run now" in r.stdout and "2 failed" in r.stdout
     assert (out / "results.csv").is_file() and (out / "summary.md").is_file()
     assert not list(out.glob("*.png"))

@@ -262,6 +262,34 @@ def _check_case_keys(r: _Reader, spec: SweepSpec) -> None:
             if "unknown key" in e.problem or "no element" in e.problem or "must be a" in e.problem:
                 raise SweepError(f"{r.label}: monte_carlo.dispersions.{d.key}: "
                                  f"{e.problem}") from None
+        _check_support(r, spec, d)
+
+
+#: How far out a normal dispersion must stay valid [std]: 0.13 % of draws lie beyond 3 std
+#: on each side, about one case in a 1000-case Monte Carlo.
+NORMAL_VALID_STD = 3.0
+
+
+def _check_support(r: _Reader, spec: SweepSpec, d: Dispersion) -> None:
+    """The ends of a dispersion's support (uniform and truncated normal: low and high; a
+    normal: NORMAL_VALID_STD either side of the mean) must be valid values of its key. A
+    failing draw is journalled, not run, so a support that reaches past the key's range would
+    quietly truncate the distribution the statistics describe."""
+    where = f"{r.label}: monte_carlo.dispersions.{d.key}"
+    if d.distribution == "normal":
+        k = NORMAL_VALID_STD
+        ends = ((f"mean - {k:g} std", d.mean - k * d.std), (f"mean + {k:g} std",
+                                                             d.mean + k * d.std))
+        fix = (f"{100 * 0.5 * math.erfc(k / math.sqrt(2)):.2g} % of draws lie beyond it and "
+               "would fail: use a truncated-normal with low and high inside the valid range")
+    else:
+        ends = (("low", d.low), ("high", d.high))
+        fix = "draws near it would fail: keep low and high inside the valid range"
+    for what, value in ends:
+        try:
+            spec.base_case({d.key: value})
+        except CaseError as e:
+            raise SweepError(f"{where}: {what} = {value:g}: {e.problem}; {fix}") from None
 
 
 def load_sweep(path: str | Path, overrides: list[str] | None = None) -> SweepSpec:
