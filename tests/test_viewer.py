@@ -258,6 +258,30 @@ def test_world_path_is_coloured_by_band_alone_and_by_run_when_compared(logged, r
         assert _static_colors(store, f"/world/{name}/path") == [rgba(RUN_COLORS[i])], name
 
 
+def test_an_overlay_that_meets_no_run_is_warned_of(logged, recording, tmp_path):
+    """The sample reconstruction flies 80 km down; the short 3 km run never reaches those
+    altitudes: one warning for that timeline. Shifted 5000 s later it misses the time too."""
+    from chuteviz.viewer.overlay import overlap_warnings
+
+    _, traj = recording
+    csv = REPO / "recordings" / "synthetic-reconstruction.csv"
+    recon = viewer.load_reconstruction(csv)
+    assert recon.time_s[0] <= traj.time_s[-1] and recon.altitude_m.min() > traj.altitude_m.max()
+    w = overlap_warnings(recon, [traj])
+    assert len(w) == 1 and "its altitude_m spans" in w[0] and "meets no run" in w[0]
+    lines = csv.read_text().splitlines()
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("time_s"))
+    late = tmp_path / "late.csv"
+    late.write_text("\n".join(lines[:k + 1] + [
+        ",".join([f"{float(ln.split(',')[0]) + 5000:g}"] + ln.split(",")[1:])
+        for ln in lines[k + 1:]]) + "\n")
+    _, logs = logged
+    r = cli("view", str(logs["pitch"]), "--overlay", str(late), "-o", str(tmp_path / "x.rrd"))
+    assert r.returncode == 0, r.stderr
+    warned = [ln for ln in r.stderr.splitlines() if ln.startswith("warning: overlay")]
+    assert len(warned) == 2 and "its time_s spans 5000-5600 s" in warned[0], r.stderr
+
+
 def test_bad_reconstruction_csv_names_column_and_row(logged, tmp_path, body, words):
     _, logs = logged
     bad = tmp_path / "bad.csv"

@@ -18,7 +18,7 @@ from chuteviz.simulation.trajectory import Trajectory
 from chuteviz.viewer import framing, headless, naming
 from chuteviz.viewer.blueprint import blueprint
 from chuteviz.viewer.geometry import decade_range
-from chuteviz.viewer.overlay import Reconstruction, load_reconstruction
+from chuteviz.viewer.overlay import Reconstruction, load_reconstruction, overlap_warnings
 from chuteviz.viewer.recording import (
     MARGIN_BAND_PCT,
     RUN_COLORS,
@@ -353,7 +353,8 @@ def replay(inputs: Sequence[str | Path | Trajectory], overlays: Sequence[str | P
     from chuteviz.telemetry import damage_summary
 
     result = ReplayResult(warnings=tuple(left_out) + tuple(w for w in map(damage_summary, trajs)
-                                                           if w))
+                                                           if w)
+                          + tuple(w for r in recons for w in overlap_warnings(r, trajs)))
     if output is not None or screenshot is not None:
         claim([p for p in (output, screenshot) if p is not None], overwrite=overwrite)
 

@@ -49,3 +49,22 @@ def load_reconstruction(path: str | Path) -> Reconstruction:
                            allow_reversed=False, allow_nan=OPTIONAL, aliases=ALIASES)
     name = tab.metadata.get("name") or Path(path).stem
     return Reconstruction(name, tab.metadata.get("source", ""), dict(tab.columns))
+
+
+def overlap_warnings(recon: Reconstruction, runs) -> list[str]:
+    """A line for each timeline on which ``recon`` meets none of ``runs`` (trajectories):
+    its time span after or before every run's (its time counts from another origin), or its
+    altitudes outside every run's. Either way its points are drawn where no run is."""
+    out = []
+    for what, col, unit, span in (("time_s", recon.time_s, "s", lambda t: t.time_s),
+                                  ("altitude_m", recon.altitude_m, "m", lambda t: t.altitude_m)):
+        lo, hi = float(np.min(col)), float(np.max(col))
+        spans = [(float(np.min(span(t))), float(np.max(span(t)))) for t in runs]
+        if spans and not any(lo <= b and a <= hi for a, b in spans):
+            r_lo, r_hi = min(a for a, _ in spans), max(b for _, b in spans)
+            out.append(f"overlay '{recon.name}': its {what} spans {lo:g}-{hi:g} {unit}, the "
+                       f"runs' {r_lo:g}-{r_hi:g} {unit}: on that timeline it meets no run"
+                       + (" (time_s counts from release; the system_altitude_m timeline "
+                          "aligns by altitude)" if what == "time_s" else ""))
+    return out
+
