@@ -204,6 +204,35 @@ def test_rotating_shedding_direction_is_seeded():
     assert shedding_direction(load_case("baseline"))[1] == 0.0
 
 
+def test_a_contour_the_map_does_not_reach_says_so_in_the_legend(tmp_path, monkeypatch):
+    """msl-mars' critical-Strouhal map stays below 0.11 over its velocities, so the St = 0.17
+    contour (and its +/-30 % pair) is not drawn; the legend says why instead of listing a
+    line that is not there. pitch-10's map crosses 0.17: plain labels."""
+    pytest.importorskip("matplotlib")
+    from chuteviz.reports import resonance as rep
+
+    legends = {}
+
+    def keep(plt, fig, path):
+        legends[path.parent.name] = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        plt.close(fig)
+        return path
+
+    monkeypatch.setattr(rep, "_save", keep)
+    for name in ("msl-mars", "pitch-10"):
+        report = ra.analyse(chuteviz.simulate(load_case(name)), grid=60)
+        (tmp_path / name).mkdir()
+        rep._map_figure(rep.pyplot(), report, report.maps[0], tmp_path / name)
+        assert report.maps[0].name == "critical_strouhal"
+    msl = ra.analyse(chuteviz.simulate(load_case("msl-mars")), grid=60).maps[0].values
+    assert np.nanmax(msl) < 0.119  # below the lower +/-30 % level: no contour is drawn
+    assert legends["msl-mars"][0].startswith("St_crit = 0.17 (the case's St: resonance): "
+                                             "above the map's 0.")
+    assert legends["msl-mars"][1].startswith("St_crit = 0.119, 0.221 (±30 %): above the map's")
+    assert legends["pitch-10"][:2] == ["St_crit = 0.17 (the case's St: resonance)",
+                                       "St_crit = 0.119, 0.221 (±30 %)"]
+
+
 def cli(*args):
     return subprocess.run([sys.executable, "-m", "chuteviz", *args], capture_output=True,
                           text=True, cwd=REPO, timeout=600)

@@ -105,14 +105,25 @@ def _map_figure(plt, report: Report, m: Map, out: Path) -> Path:
         ax.contour(m.x, hk, m.values, levels=[ins.strouhal], colors="C1", linewidths=2.2)
         ax.plot(m.trajectory_x, m.trajectory_altitude_m / 1e3, color="magenta", lw=2)
         ax.set_xscale("log")
-        ax.set_xlim(*_velocity_limits(m, ins))
+        x0, x1 = _velocity_limits(m, ins)
+        ax.set_xlim(x0, x1)
         plain_log(ax.xaxis)
         ax.set_xlabel("velocity [m/s]")
         ax.set_title(f"{name}: critical Strouhal number over altitude and velocity")
+        shown = m.values[:, (m.x >= x0) & (m.x <= x1)]
+        shown = shown[np.isfinite(shown)]
+        v0, v1 = (float(shown.min()), float(shown.max())) if shown.size else (np.nan, np.nan)
+
+        def absent(*levels):  # a contour the map does not reach is not drawn: say so
+            if any(v0 <= v <= v1 for v in levels):
+                return ""
+            return (f": above the map's {v1:.3g}" if min(levels) > v1 else
+                    f": below the map's {v0:.3g}" if max(levels) < v0 else ": not in the map")
+
         handles = [Line2D([], [], color="C1", lw=2.2, label=f"St_crit = {ins.strouhal:g} (the "
-                          "case's St: resonance)"),
+                          f"case's St: resonance){absent(ins.strouhal)}"),
                    Line2D([], [], color="w", lw=1, label=f"St_crit = {lo:.3f}, {hi:.3f} "
-                          f"(±{band:g} %)"),
+                          f"(±{band:g} %){absent(lo, hi)}"),
                    Line2D([], [], color="magenta", lw=2, label="trajectory (airspeed)")]
     else:
         with np.errstate(divide="ignore", invalid="ignore"):
