@@ -49,6 +49,8 @@ def test_ringsail_is_stiffer_than_dgb_near_zero():
     ("alpha_deg,c_t,c_n\n0,0.6,0\n180,-0.6,0\n", "no '# source: ...' line"),
     ("# source: test\nalpha_deg,c_t,c_n\n0,0.6,0\n40,0.5,0.3\n", "must run from 0 to 180"),
     ("# source: test\nalpha_deg,c_t\n0,0.6\n180,-0.6\n", "missing column 'c_n'"),
+    ("# source: test\nalpha_deg,c_t,c_n\n0,0.6,0\n1.5708,0.3,0.2\n3.14159,-0.6,0\n",
+     "found 0 to 3.14159\\); it looks like radians: give the angles in degrees"),
     ("# source: test\nalpha_deg,c_t,c_n\n0,0.6,0\n90,abc,0\n180,-0.6,0\n",
      "column 'c_t', line 4: 'abc' is not a number"),
     # a thrusting canopy (a sign convention flipped): no steady descent

@@ -200,9 +200,12 @@ def _check_alpha(name: str, a: np.ndarray, where: str = "") -> None:
         raise DataFileError(f"{name}: column 'alpha_deg'{where}: values must be strictly "
                             f"increasing ({a[bad - 1]:g} then {a[bad]:g})")
     if abs(a[0]) > 1e-9 or abs(a[-1] - 180.0) > 1e-9:
+        in_radians = abs(a[0]) <= 1e-9 and abs(a[-1] - np.pi) < 1e-3
         raise DataFileError(
             f"{name}: column 'alpha_deg'{where} must run from 0 to 180 deg "
-            f"(found {a[0]:g} to {a[-1]:g}); extend the table so a tumble stays defined"
+            f"(found {a[0]:g} to {a[-1]:g}); "
+            + ("it looks like radians: give the angles in degrees" if in_radians else
+               "extend the table so a tumble stays defined")
         )
 
 
