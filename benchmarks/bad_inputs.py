@@ -79,6 +79,8 @@ def inputs(d: Path) -> list[tuple[str, list[str], str]]:
          "beyond any physical"),
         ("case values", ["simulate", "baseline", "--set", "solver.output_rate_hz=1e14"],
          "output_rate_hz"),
+        ("case values", ["simulate", "baseline", "--set", "solver.max_step_s=1e9"],
+         "must be at most 60 s"),
         ("case values", ["simulate", "baseline", "--set", "canopy.aero=/etc/passwd"],
          "not a row of column names"),
         ("case values", ["simulate", "baseline", "--set", "wind.altitude_m=[0, 90000]",

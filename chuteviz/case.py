@@ -40,11 +40,13 @@ GUST_SHAPES = ("step", "1-cosine", "ramp")
 # ------------------------------------------------------------------------------------------
 
 def _positive(unit):
-    return lambda v: None if v > 0 else f"must be > 0 {unit} (got {v:g}); give a positive value"
+    u = f" {unit}" if unit else ""
+    return lambda v: None if v > 0 else f"must be > 0{u} (got {v:g}); give a positive value"
 
 
 def _nonneg(unit):
-    return lambda v: None if v >= 0 else f"must be >= 0 {unit} (got {v:g})"
+    u = f" {unit}" if unit else ""
+    return lambda v: None if v >= 0 else f"must be >= 0{u} (got {v:g})"
 
 
 def _one_of(options):
@@ -56,7 +58,8 @@ def _in_range(lo, hi, unit="", lo_open=False):
     def check(v):
         ok = (v > lo if lo_open else v >= lo) and v <= hi
         bracket = "(" if lo_open else "["
-        return None if ok else f"must be in {bracket}{lo:g}, {hi:g}] {unit} (got {v:g})".rstrip()
+        where = f"{bracket}{lo:g}, {hi:g}]" + (f" {unit}" if unit else "")
+        return None if ok else f"must be in {where} (got {v:g})"
     return check
 
 
@@ -300,13 +303,29 @@ class ResonanceSpec:
     map_strouhal: tuple[float, float] = _spec((0.05, 0.40), None, "Re map Strouhal range [-]")
 
 
+#: Largest solver.max_step_s [s]: the pendulum periods of these systems are seconds (6-15 s
+#: for the baseline, about 3 s for the drop-test system), so a longer step resolves no
+#: swing; and each segment's output array keeps room for one step's samples
+#: (max_step_s x output_rate_hz: 60,000 at 1 kHz, 26 MB).
+MAX_STEP_S = 60.0
+
+
+def _max_step(v):
+    if not v > 0:
+        return f"must be > 0 s (got {v:g}); give a positive value"
+    if v > MAX_STEP_S:
+        return (f"must be at most {MAX_STEP_S:g} s (got {v:g}): a longer step resolves no "
+                "pendulum swing (their periods are seconds)")
+    return None
+
+
 @dataclass(frozen=True)
 class SolverSpec:
     """Integrator settings (Dormand-Prince 5(4), see docs/equations.md)."""
 
     rtol: float = _spec(1e-8, _in_range(1e-13, 1e-3, "", lo_open=False), "relative tolerance")
     atol: float = _spec(1e-8, _positive(""), "absolute tolerance (SI units of each state)")
-    max_step_s: float = _spec(1.0, _positive("s"), "largest step [s]")
+    max_step_s: float = _spec(1.0, _max_step, "largest step [s]")
     output_rate_hz: float = _spec(20.0, _in_range(0.0, MAX_OUTPUT_RATE_HZ, "Hz", lo_open=True),
                                   "output sample rate [Hz]")
     max_time_s: float = _spec(36000.0, _positive("s"), "give up if not landed by then [s]")

@@ -101,6 +101,12 @@ def test_step_gust_may_persist_forever():
     ({"wind.gusts": [{"magnitude_m_s": 250}]}, "wind.gusts[0].magnitude_m_s",
      "must be at most 200 m/s (got 250; no measured wind is faster): check the units"),
     ({"wind.turbulence.sigma_m_s": 201}, "wind.turbulence.sigma_m_s", "at most 200 m/s"),
+    # a 1e9 s step asked for room for 2e10 samples in one segment (a MemoryError traceback)
+    ({"solver.max_step_s": 1e9}, "solver.max_step_s", "must be at most 60 s (got 1e+09)"),
+    ({"solver.max_step_s": 0}, "solver.max_step_s", "must be > 0 s (got 0)"),
+    # no doubled space where a key has no unit
+    ({"solver.rtol": 1}, "solver.rtol", "must be in [1e-13, 0.001] (got 1)"),
+    ({"solver.atol": 0}, "solver.atol", "must be > 0 (got 0); give a positive value"),
 ])
 def test_bad_values_name_the_key(override, key, words):
     with pytest.raises(CaseError) as err:
