@@ -728,6 +728,9 @@ def _load_data(spec: str, seen: tuple[str, ...] = ()) -> tuple[dict, str]:
         path = presets_dir() / f"{spec}.toml"
     elif p.is_file():
         path = p
+    elif p.is_dir():
+        raise CaseError("case", f"'{spec}' is a folder; give a preset name or a case "
+                        ".toml file")
     else:
         raise CaseError("case", f"'{spec}' is neither a preset ({', '.join(preset_names())}) "
                         "nor a file; run 'chuteviz cases' for the presets")

@@ -126,6 +126,8 @@ def test_errors_from_a_file_name_the_file(tmp_path):
         load_case(str(f))
     with pytest.raises(CaseError, match="neither a preset"):
         load_case("no-such-case")
+    with pytest.raises(CaseError, match="is a folder; give a preset name or a case .toml"):
+        load_case(str(tmp_path))
 
 
 def test_simulation_time_checks_name_the_key():

@@ -294,6 +294,22 @@ def test_bad_reconstruction_csv_names_column_and_row(logged, tmp_path, body, wor
     assert len(err) == 1 and words in err[0]
 
 
+def test_a_folder_without_logs_says_why(logged, tmp_path):
+    """A sweep's results folder holds no logs unless it ran with --save-mcap: the error says
+    so. info/export of a folder point at its logs."""
+    (tmp_path / "sweep.toml").write_text('base = "baseline"\n')
+    (tmp_path / "cases.jsonl").write_text("")
+    with pytest.raises(chuteviz.ChutevizError, match="it is a sweep's results: run the sweep "
+                                                     "with --save-mcap"):
+        viewer.replay([tmp_path], output=tmp_path / "x.rrd")
+    for args in (("info", str(tmp_path)), ("export", str(tmp_path), "-o",
+                                           str(tmp_path / "x.csv"))):
+        r = cli(*args)
+        assert r.returncode == 2 and "Traceback" not in r.stderr
+        assert r.stderr.strip() == (f"chuteviz: error: {tmp_path} is a folder: give one of its "
+                                    ".mcap logs (chuteviz view replays a whole folder)")
+
+
 def test_view_without_a_display_writes_the_rrd_next_to_the_input(logged, tmp_path):
     _, logs = logged
     src = tmp_path / "run.mcap"

@@ -545,6 +545,17 @@ def _read_records(raw: bytes, buf, out: Scan, parts: _Parts, resync) -> int:
     return data_end
 
 
+def _file_bytes(path: Path) -> bytes:
+    """The whole file, or a one-line McapError saying why not."""
+    if path.is_dir():
+        raise McapError(f"{path} is a folder: give one of its .mcap logs (chuteviz view "
+                        "replays a whole folder)")
+    try:
+        return path.read_bytes()
+    except OSError as e:
+        raise McapError(f"{path}: cannot read: {e.strerror}") from None
+
+
 def scan(path: str | Path, *, decode: bool = False) -> Scan:
     """Parse a file's records, tolerating truncation and damage. Raises McapError if it is
     not MCAP.
@@ -561,10 +572,7 @@ def scan(path: str | Path, *, decode: bool = False) -> Scan:
     found are cross-checked against the statistics (docs/telemetry.md).
     """
     p_ = Path(path)
-    try:
-        raw = p_.read_bytes()
-    except OSError as e:
-        raise McapError(f"{p_}: cannot read: {e.strerror}") from None
+    raw = _file_bytes(p_)
     buf = memoryview(raw)
     out = Scan(str(p_), len(raw))
     if len(raw) == 0:

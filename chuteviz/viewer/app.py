@@ -68,7 +68,10 @@ def load_runs(paths: Sequence[str | Path], *,
         if p.is_dir():
             logs = sorted(p.rglob("*.mcap"))
             if not logs:
-                raise ChutevizError(f"{p}: no .mcap logs in this folder")
+                sweep = (p / "sweep.toml").is_file() and (p / "cases.jsonl").is_file()
+                raise ChutevizError(f"{p}: no .mcap logs in this folder" + (
+                    "; it is a sweep's results: run the sweep with --save-mcap to keep each "
+                    "case's log in runs/" if sweep else ""))
             files += logs
         elif p.suffix.lower() == ".mcap" or p.is_file():
             files.append(p)
