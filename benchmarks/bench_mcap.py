@@ -273,6 +273,14 @@ def main() -> int:
     print(f"pitch-10: {len(traj)} samples x {n_channels} channels = {n_msgs} messages, "
           f"{traj.time_s[-1]:.0f} s simulated, {sum(map(len, chunks)) / 1e6:.1f} MB of records, "
           f"{size / 1e6:.1f} MB file (lz4) in {tmp.parent}; medians of {args.repeat} rounds")
+    from chuteviz.physics import dynamics
+
+    print("kernels: integrator on " + ("its ahead-of-time module" if dynamics._COMPILED
+                                       is not None else "numba's JIT")
+          + ", wire codec on " + ("its ahead-of-time module" if _wire._COMPILED is not None
+                                  else "numba's JIT (its ahead-of-time module is built by the "
+                                  "first chuteviz simulate -o; run that once for the figures "
+                                  "a user gets)"))
     print(f"simulate, no sink                    {ms('sim')}")
     print(f"simulate -o (1 s chunks)             {ms('sim_o')}   "
           f"({(m['sim_o'] - m['sim']) * 1e3:.1f} ms more than the simulation)")

@@ -215,17 +215,6 @@ def test_overlay_of_two_runs_and_a_reconstruction(logged, tmp_path):
     assert r.returncode == 2 and "already exists" in r.stderr
 
 
-@pytest.mark.parametrize("body,words", [
-    ("time_s,alt\n0,1000\n1,990\n", "missing column 'altitude_m'"),
-    ("time_s,altitude_m,pitch_deg\n0,1000,1\n1,990,n/a\n", "column 'pitch_deg', line 3: 'n/a'"),
-    ("time_s,altitude_m\n0,1000\n1,990\n1,980\n",
-     "column 'time_s', line 4: values must be strictly increasing"),
-    ("time_s,altitude_m\n2,1000\n1,990\n",
-     "column 'time_s', line 3: values must be strictly increasing"),
-    ("time_s;altitude_m\n0;1000\n1;990\n",
-     "its header is separated by semicolons: separate the columns with commas"),
-    ("time_s\taltitude_m\n0\t1000\n1\t990\n", "its header is separated by tabs"),
-])
 def _static_colors(store, entity: str) -> list[int]:
     """The RGBA colours (as 0xRRGGBBAA) a static LineStrips3D was logged with (read beside
     its temporal siblings: a query of static data alone has no rows on a timeline)."""
@@ -282,6 +271,17 @@ def test_an_overlay_that_meets_no_run_is_warned_of(logged, recording, tmp_path):
     assert len(warned) == 2 and "its time_s spans 5000-5600 s" in warned[0], r.stderr
 
 
+@pytest.mark.parametrize("body,words", [
+    ("time_s,alt\n0,1000\n1,990\n", "missing column 'altitude_m'"),
+    ("time_s,altitude_m,pitch_deg\n0,1000,1\n1,990,n/a\n", "column 'pitch_deg', line 3: 'n/a'"),
+    ("time_s,altitude_m\n0,1000\n1,990\n1,980\n",
+     "column 'time_s', line 4: values must be strictly increasing"),
+    ("time_s,altitude_m\n2,1000\n1,990\n",
+     "column 'time_s', line 3: values must be strictly increasing"),
+    ("time_s;altitude_m\n0;1000\n1;990\n",
+     "its header is separated by semicolons: separate the columns with commas"),
+    ("time_s\taltitude_m\n0\t1000\n1\t990\n", "its header is separated by tabs"),
+])
 def test_bad_reconstruction_csv_names_column_and_row(logged, tmp_path, body, words):
     _, logs = logged
     bad = tmp_path / "bad.csv"
