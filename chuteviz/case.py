@@ -303,9 +303,9 @@ class ResonanceSpec:
     map_strouhal: tuple[float, float] = _spec((0.05, 0.40), None, "Re map Strouhal range [-]")
 
 
-#: Largest solver.max_step_s [s]: the pendulum periods of these systems are seconds (6-15 s
-#: for the baseline, about 3 s for the drop-test system), so a longer step resolves no
-#: swing; and each segment's output array keeps room for one step's samples
+#: Largest solver.max_step_s [s]: the presets' pendulum periods are about 1-15 s (the
+#: baseline's linear pendulum 6-15 s, msl-mars 1-5 s by the seed's IV.B f_n), so a longer
+#: step resolves no swing; and each segment's output array keeps room for one step's samples
 #: (max_step_s x output_rate_hz: 60,000 at 1 kHz, 26 MB).
 MAX_STEP_S = 60.0
 

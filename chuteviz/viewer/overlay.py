@@ -67,4 +67,3 @@ def overlap_warnings(recon: Reconstruction, runs) -> list[str]:
                        + (" (time_s counts from release; the system_altitude_m timeline "
                           "aligns by altitude)" if what == "time_s" else ""))
     return out
-
