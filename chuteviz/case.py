@@ -190,7 +190,7 @@ MAX_WIND_M_S = 200.0
 
 def _wind_speed(v):
     if v < 0:
-        return f"must be >= 0 m/s (got {v:g})"
+        return _nonneg("m/s")(v)
     if v > MAX_WIND_M_S:
         return (f"must be at most {MAX_WIND_M_S:g} m/s (got {v:g}; no measured wind is "
                 "faster): check the units (m/s)")
@@ -312,7 +312,7 @@ MAX_STEP_S = 60.0
 
 def _max_step(v):
     if not v > 0:
-        return f"must be > 0 s (got {v:g}); give a positive value"
+        return _positive("s")(v)
     if v > MAX_STEP_S:
         return (f"must be at most {MAX_STEP_S:g} s (got {v:g}): a longer step resolves no "
                 "pendulum swing (their periods are seconds)")

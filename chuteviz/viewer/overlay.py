@@ -56,10 +56,9 @@ def overlap_warnings(recon: Reconstruction, runs) -> list[str]:
     its time span after or before every run's (its time counts from another origin), or its
     altitudes outside every run's. Either way its points are drawn where no run is."""
     out = []
-    for what, col, unit, span in (("time_s", recon.time_s, "s", lambda t: t.time_s),
-                                  ("altitude_m", recon.altitude_m, "m", lambda t: t.altitude_m)):
-        lo, hi = float(np.min(col)), float(np.max(col))
-        spans = [(float(np.min(span(t))), float(np.max(span(t)))) for t in runs]
+    for what, unit in (("time_s", "s"), ("altitude_m", "m")):  # the same names in both
+        lo, hi = float(np.min(recon.columns[what])), float(np.max(recon.columns[what]))
+        spans = [(float(np.min(t[what])), float(np.max(t[what]))) for t in runs]
         if spans and not any(lo <= b and a <= hi for a, b in spans):
             r_lo, r_hi = min(a for a, _ in spans), max(b for _, b in spans)
             out.append(f"overlay '{recon.name}': its {what} spans {lo:g}-{hi:g} {unit}, the "
