@@ -7,14 +7,23 @@ and eigenvalues at each) with ``stability.modes``. Then the map over
 canopy.trailing_distance_m = 20..120 m x payload.mass_kg = 400..3000 kg with 1 and 2
 workers. Reported: wall times, cells per second, the map's time over (cells x the per-cell
 core time), and the target (41 x 41 in at most 1 s on 2 workers; issue 15).
+
+The issue measured the map at 4.4-6.1 s. As a same-run ratio (``_baseline.py``) the target
+is a map at least 6.1 / 1 = 6.1x faster than the issue's tree's: ``--repeat`` paired rounds
+(default 5) each time the 41 x 41 map on 2 workers in a new process of either tree, after a
+warm-up round that compiles or loads the numba caches. ``--no-baseline`` skips them.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
+import _baseline
 import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
 import numpy as np
 
@@ -22,10 +31,59 @@ from chuteviz.analysis import stability as st
 from chuteviz.case import load_case
 from chuteviz.simulation.pool import available_cpus
 
+#: The timed map in a new process, the same for either tree (their stability_map,
+#: MapAxis and modes have the same signatures); prints its wall time [s].
+MAP_PROCESS = """
+import sys, time
+import numpy as np
+from chuteviz.analysis import stability as st
+from chuteviz.case import load_case
+case = load_case("baseline")
+h = st.DEFAULT_ALTITUDES_M
+x = st.MapAxis("canopy.trailing_distance_m", np.linspace(20.0, 120.0, 41))
+y = st.MapAxis("payload.mass_kg", np.linspace(400.0, 3000.0, 41))
+st.modes(case, h)
+t0 = time.perf_counter()
+st.stability_map(case, x, y, h, workers=2)
+print(time.perf_counter() - t0)
+"""
+
+
+def map_process_s(env: dict[str, str] | None, cwd: str) -> float:
+    out = subprocess.run([sys.executable, "-c", MAP_PROCESS], env=env, cwd=cwd, check=True,
+                         capture_output=True, text=True).stdout
+    return float(out.split()[-1])
+
+
+def same_run_ratio(repeat: int) -> bool | None:
+    """Paired rounds of the map in this tree and the issue's; None if that tree is missing."""
+    tree, why = _baseline.baseline_tree()
+    if tree is None:
+        print(f"no same-run baseline: {why}")
+        return None
+    old_env = _baseline.env_for(tree)
+    with tempfile.TemporaryDirectory() as cwd:
+        map_process_s(old_env, cwd)  # warm: compile or load each tree's caches
+        map_process_s(None, cwd)
+        old, new = [], []
+        for _ in range(repeat):
+            old.append(map_process_s(old_env, cwd))
+            new.append(map_process_s(None, cwd))
+    speedup = statistics.median(a / b for a, b in zip(old, new))
+    ok, text = _baseline.verdict("stability-map", speedup)
+    print(f"41 x 41 map on 2 workers, new processes, {repeat} paired rounds: this tree "
+          f"{statistics.median(new):.2f} s (range {min(new):.2f}-{max(new):.2f}), the issue-15 "
+          f"tree {statistics.median(old):.2f} s ({min(old):.2f}-{max(old):.2f})")
+    print(f"speed-up over the issue-15 tree: {text}")
+    return ok
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=41)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--no-baseline", action="store_true",
+                    help="do not run the issue-15 tree beside this one")
     args = ap.parse_args()
     case = load_case("baseline")
     h = st.DEFAULT_ALTITUDES_M
@@ -61,6 +119,10 @@ def main() -> None:
     ok = walls[2] <= 1.0
     print(f"2-worker speed-up {walls[1] / walls[2]:.2f}; 41 x 41 on 2 workers "
           f"{walls[2]:.2f} s, target <= 1 s (issue 15; was < 60 s): {'PASS' if ok else 'FAIL'}")
+    if args.n == 41 and not args.no_baseline:
+        same = same_run_ratio(args.repeat)
+        if same is not None:  # the same-run ratio decides: the absolute time moves with the VM
+            ok = same
     raise SystemExit(0 if ok else 1)
 
 if __name__ == "__main__":

@@ -12,10 +12,15 @@ Whole-process wall times (warm caches: numba's kernels compiled once before), me
 * ``chuteviz simulate pitch-10`` (the full 80 km descent, 20 Hz, its summary printed), which
   loads the ahead-of-time compiled kernel (``chuteviz.physics._aot``) and no numba;
 * the same with ``CHUTEVIZ_AOT=0``: numba's JIT loading its cache, as before that module;
-* ``chuteviz simulate pitch-10 -o`` (with its MCAP log, so the codec too), for reference.
+* ``chuteviz simulate pitch-10 -o`` (with its MCAP log, so the codec too), for reference;
+* ``chuteviz simulate pitch-10`` of the tree issue 15 measured (``_baseline.py``), unless
+  ``--no-baseline`` or that tree cannot be extracted.
 
-Targets (issue 15): ``import chuteviz`` <= 0.25 s; ``chuteviz simulate pitch-10`` <= 0.35 s.
-Prints PASS or FAIL for each, and whether the simulate process imported numba.
+Targets (issue 15): ``import chuteviz`` <= 0.25 s; ``chuteviz simulate pitch-10`` <= 0.35 s,
+which the issue measured at 0.97 s: as a same-run ratio, at least 0.97 / 0.35 = 2.77x faster
+than the issue's tree in the same rounds. Prints PASS or FAIL for each (the exit status
+follows the same-run ratio where there is one), and whether the simulate process imported
+numba.
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import _baseline
 
 NUMBA_FLOOR = """
 from numba import njit
@@ -51,16 +58,19 @@ print("numba" in sys.modules, file=sys.stderr)
 """
 
 
-def wall(cmd: list[str], cwd: Path) -> float:
+def wall(cmd: list[str], cwd: Path, env: dict[str, str] | None = None) -> float:
     t0 = time.perf_counter()
-    subprocess.run(cmd, cwd=cwd, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(cmd, cwd=cwd, env=env, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t0
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--no-baseline", action="store_true",
+                    help="do not run the issue-15 tree beside this one")
     args = ap.parse_args()
+    tree, why = (None, "--no-baseline") if args.no_baseline else _baseline.baseline_tree()
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         floor = tmp / "numba_floor.py"
@@ -76,15 +86,20 @@ def main() -> int:
                                                      "simulate", "pitch-10", "-o", "log.mcap",
                                                      "--force"],
         }
-        for cmd in cmds.values():  # warm: compile or load every cache once
-            wall(cmd, tmp)
+        envs = {}
+        if tree is not None:
+            old = "issue-15 tree: chuteviz simulate pitch-10"
+            cmds[old] = cmds["chuteviz simulate pitch-10"]
+            envs[old] = _baseline.env_for(tree)
+        for k, cmd in cmds.items():  # warm: compile or load every cache once
+            wall(cmd, tmp, envs.get(k))
         rows = {k: [] for k in cmds}
         for _ in range(args.repeat):
             for k, cmd in cmds.items():
-                rows[k].append(wall(cmd, tmp))
+                rows[k].append(wall(cmd, tmp, envs.get(k)))
     m = {k: statistics.median(v) for k, v in rows.items()}
     for k, v in m.items():
-        print(f"{k:<38} {v:6.2f} s   (range {min(rows[k]):.2f}-{max(rows[k]):.2f} s)")
+        print(f"{k:<44} {v:6.2f} s   (range {min(rows[k]):.2f}-{max(rows[k]):.2f} s)")
     r = subprocess.run([sys.executable, "-c", NUMBA_LOADED], capture_output=True, text=True,
                        check=True)
     loaded = r.stderr.strip().splitlines()[-1] == "True"
@@ -93,8 +108,17 @@ def main() -> int:
     ok = True
     for k, target in (("import chuteviz", 0.25), ("chuteviz simulate pitch-10", 0.35)):
         good = m[k] <= target
-        ok &= good
         print(f"{k}: {m[k]:.2f} s, target <= {target:g} s: {'PASS' if good else 'FAIL'}")
+        if k == "import chuteviz" or tree is None:
+            ok &= good
+    if tree is None:
+        print(f"no same-run baseline: {why}")
+    else:
+        k = "chuteviz simulate pitch-10"
+        speedup = statistics.median(a / b for a, b in zip(rows[old], rows[k]))
+        good, text = _baseline.verdict("simulate", speedup)
+        ok &= good
+        print(f"{k} against the issue-15 tree in the same rounds ({m[old]:.2f} s): {text}")
     print(f"medians of {args.repeat} paired rounds")
     return 0 if ok else 1
 

@@ -13,19 +13,28 @@ Monte Carlo.
   the per-case overhead = (wall x workers - sum of the cases' own times) / cases.
 * The 1000-case Monte Carlo (examples/sweeps/monte-carlo.toml) as ``chuteviz sweep --workers 2``
   in a new process: end to end (start-up, results table, summary and figures included) and
-  its case phase as the CLI reports it (issue 15's target: <= 8 s).
+  its case phase as the CLI reports it (issue 15's target: <= 8 s). The issue measured it at
+  21-36 s; as a same-run ratio (``_baseline.py``) the target is a case phase at least
+  36 / 8 = 4.5x faster than the issue's tree's. So the run is paired with the same command
+  of that tree, ``--repeat`` rounds (default 5), after a warm-up run of each that compiles
+  or loads the numba caches (about a minute a round on this VM); ``--no-baseline`` runs this
+  tree once instead.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import re
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
+import _baseline
 import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
 
 from chuteviz.case import load_case
@@ -64,11 +73,67 @@ def timed(spec, out: Path, **kw) -> tuple[float, float, int]:
     return wall, sum(r["elapsed_s"] for r in rows), res.ran
 
 
+_RUNS = itertools.count()
+
+
+def monte_carlo_run(tmp: Path, env: dict[str, str] | None = None) -> tuple[float, float, int]:
+    """(end-to-end wall [s], case phase as the CLI reports it [s], failed cases) of one
+    ``chuteviz sweep examples/sweeps/monte-carlo.toml --workers 2`` in a new process, into a
+    new folder (an existing one would resume: no case would run)."""
+    out = tmp / f"monte-carlo-{next(_RUNS)}"
+    t0 = time.perf_counter()
+    text = subprocess.run([sys.executable, "-m", "chuteviz", "sweep", str(MC), "-o", str(out),
+                           "--workers", "2"], env=env, cwd=tmp, check=True,
+                          capture_output=True, text=True).stdout
+    cli = time.perf_counter() - t0
+    rows = [json.loads(line) for line in (out / "cases.jsonl").read_text().splitlines()]
+    found = re.search(r"run now in ([0-9.]+) s", text)  # the CLI's own case-phase time
+    return cli, float(found.group(1)) if found else float("nan"), sum(
+        r["status"] != "ok" for r in rows)
+
+
+def monte_carlo(tmp: Path, repeat: int, with_baseline: bool) -> bool:
+    tree, why = _baseline.baseline_tree() if with_baseline else (None, "--no-baseline")
+    new, old = [], []
+    if tree is None:
+        new.append(monte_carlo_run(tmp))
+    else:
+        env = _baseline.env_for(tree)
+        monte_carlo_run(tmp, env)  # warm: compile or load each tree's caches
+        monte_carlo_run(tmp)
+        for _ in range(repeat):
+            old.append(monte_carlo_run(tmp, env))
+            new.append(monte_carlo_run(tmp))
+    cli = statistics.median(r[0] for r in new)
+    cases = statistics.median(r[1] for r in new)
+    print(f"\n1000-case Monte Carlo, chuteviz sweep --workers 2 (a new process"
+          f"{f', median of {len(new)}' if len(new) > 1 else ''}): {cli:.1f} s end to end "
+          f"({max(r[2] for r in new)} failed), of which the cases {cases:.1f} s "
+          "(output.metrics_rate_hz = 5 Hz), the rest start-up, results table, summary and "
+          "figures")
+    good = cases <= 8.0
+    print(f"1000-case Monte Carlo cases <= 8 s (issue 15): {'PASS' if good else 'FAIL'}")
+    if tree is None:
+        print(f"no same-run baseline: {why}")
+        return good
+    speedup = statistics.median(o[1] / n[1] for o, n in zip(old, new))
+    good, text = _baseline.verdict("monte-carlo", speedup)
+    oc = [o[1] for o in old]
+    print(f"the issue-15 tree's cases, paired: {statistics.median(oc):.1f} s (range "
+          f"{min(oc):.1f}-{max(oc):.1f}; {max(o[2] for o in old)} failed); this tree's "
+          f"{min(n[1] for n in new):.1f}-{max(n[1] for n in new):.1f} s")
+    print(f"speed-up of the case phase over the issue-15 tree: {text}")
+    return good
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--cases", type=int, default=200)
     ap.add_argument("--no-dask", action="store_true")
     ap.add_argument("--no-monte-carlo", action="store_true")
+    ap.add_argument("--repeat", type=int, default=5, help="paired Monte Carlo rounds")
+    ap.add_argument("--no-baseline", action="store_true",
+                    help="do not run the issue-15 tree's Monte Carlo beside this one")
     args = ap.parse_args()
     cores = available_cpus()
     print(f"CPU cores available: {cores}")
@@ -110,26 +175,7 @@ def main() -> None:
             print(f"Dask / local pool wall time: {wd[0] / results['2 workers'][0]:.2f}")
         ok = eff >= 0.8
         if not args.no_monte_carlo:
-            import subprocess
-            import sys
-
-            t0 = time.perf_counter()
-            out = subprocess.run([sys.executable, "-m", "chuteviz", "sweep", str(MC), "-o",
-                                  str(tmp / "mc-1000"), "--workers", "2"], check=True,
-                                 capture_output=True, text=True).stdout
-            cli = time.perf_counter() - t0
-            rows = [json.loads(line) for line in
-                    (tmp / "mc-1000" / "cases.jsonl").read_text().splitlines()]
-            failed = sum(r["status"] != "ok" for r in rows)
-            found = re.search(r"run now in ([0-9.]+) s", out)  # the CLI's own case-phase time
-            cases_wall = float(found.group(1)) if found else float("nan")
-            print(f"\n1000-case Monte Carlo, chuteviz sweep --workers 2 (a new process): "
-                  f"{cli:.1f} s end to end ({failed} failed), of which the cases "
-                  f"{cases_wall:.1f} s (output.metrics_rate_hz = 5 Hz), the rest start-up, "
-                  "results table, summary and figures")
-            good = cases_wall <= 8.0
-            ok &= good
-            print(f"1000-case Monte Carlo cases <= 8 s (issue 15): {'PASS' if good else 'FAIL'}")
+            ok &= monte_carlo(tmp, args.repeat, not args.no_baseline)
         print(f"2-worker efficiency target: {'PASS' if eff >= 0.8 else 'FAIL'}")
         raise SystemExit(0 if ok else 1)
 

@@ -223,7 +223,7 @@ static void emit(double t, const double *y, double *o, double *ys, double *sdy, 
   o[O_PITCH] = asin(dmin(1.0, dmax(-1.0, -r20)));
   o[O_YAW] = atan2(r21, r22);
   o[O_HEADING] = atan2(r10, r00);
-  o[O_TILT] = acos(dmin(1.0, dmax(-1.0, r22)));
+  o[O_TILT] = 2.0 * atan2(sqrt(x * x + yy * yy), sqrt(w * w + z * z));
   o[O_CG_FRACTION] = l_c / (l_p + l_c);
   o[O_QX] = yy; o[O_QY] = x; o[O_QZ] = -z; o[O_QW] = w;
   double a = u + qq * l_p, b = v - pp * l_p;

@@ -119,6 +119,25 @@ def test_large_angles_and_tumbles_reach_the_ground(overrides):
     np.testing.assert_allclose(np.linalg.norm(q, axis=0), 1.0, atol=1e-12)
 
 
+@pytest.mark.parametrize("overrides", [
+    {"initial.pitch_rate_deg_s": 400.0, "initial.yaw_rate_deg_s": 150.0},
+    {"initial.pitch_deg": 1e-7, "initial.yaw_deg": 2e-7},
+], ids=["tumble", "tiny"])
+def test_tilt_column_is_the_axis_angle_from_the_vertical_at_any_size(overrides):
+    """tilt_rad against the seed's cos(tilt) = cos(theta) cos(phi), written here with atan2
+    from the pitch and yaw columns (the body z axis's vertical component): to 1e-12 rad on a
+    tumble through 90 deg and to 1e-9 relative at 1e-9 rad, where an arccos would give 0."""
+    traj = chuteviz.simulate(load_case("baseline", {**overrides, "solver.max_time_s": 300.0}))
+    th, ph = traj.pitch_rad, traj.yaw_rad
+    ref = np.arctan2(np.hypot(np.sin(th), np.cos(th) * np.sin(ph)), np.cos(th) * np.cos(ph))
+    if "initial.pitch_deg" in overrides:
+        assert 1e-10 < ref.max() < 1e-7
+        np.testing.assert_allclose(traj.tilt_rad, ref, rtol=1e-9, atol=0.0)
+    else:
+        assert ref.max() > np.radians(90.0)
+        np.testing.assert_allclose(traj.tilt_rad, ref, rtol=0.0, atol=1e-12)
+
+
 class _Collect:
     def __init__(self):
         self.blocks, self.closed = [], None

@@ -681,7 +681,10 @@ def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
     o[O_PITCH] = np.arcsin(min(1.0, max(-1.0, -r20)))   # theta (3-2-1 sequence)
     o[O_YAW] = np.arctan2(r21, r22)                      # phi
     o[O_HEADING] = np.arctan2(r10, r00)                  # psi
-    o[O_TILT] = np.arccos(min(1.0, max(-1.0, r22)))     # tilt of the axis from vertical
+    # tilt of the axis from the vertical, cos(tilt) = r22 = (w^2 + z^2) - (x^2 + y^2) and
+    # sin(tilt) = 2 sqrt(x^2 + y^2) sqrt(w^2 + z^2): the half angle's atan2 keeps full
+    # relative precision at small tilts (an arccos of r22 rounds below ~1e-8 rad to 0)
+    o[O_TILT] = 2.0 * np.arctan2(np.sqrt(x * x + yy * yy), np.sqrt(w * w + z * z))
     o[O_CG_FRACTION] = l_c / (l_p + l_c)
     # display quaternion (x, y, z, w): the NED/body -> ENU/display map is the proper rotation
     # (x, y, z) -> (y, x, -z), so conjugating by it permutes the vector part

@@ -105,7 +105,10 @@ def case_metrics(traj: Trajectory, settings: MetricSettings = MetricSettings()) 
     """Every metric of :data:`METRICS` for one trajectory."""
     h, t = require_trajectory(traj, "case_metrics").altitude_m, traj.time_s
     alpha = np.degrees(traj.total_angle_of_attack_rad)
-    tilt = m.tilt_deg(traj.pitch_rad, traj.yaw_rad)
+    # the kernel's tilt column (half-angle atan2, as precise as tilt_deg's) where there is
+    # one: recomputing it from the Euler angles was a quarter of the metrics' time
+    tilt = (np.degrees(traj.columns["tilt_rad"]) if "tilt_rad" in traj.columns else
+            m.tilt_deg(traj.pitch_rad, traj.yaw_rad))
     out = {
         "descent_time_s": float(t[-1]) if traj.termination == "impact" else float("nan"),
         "impact_speed_m_s": (float(traj.payload_speed_m_s[-1]) if traj.termination == "impact"
