@@ -16,6 +16,7 @@ fastest figure's reading (21 / 8 = 2.63x, 4.4 / 1 = 4.4x) is met.
 from __future__ import annotations
 
 import os
+import statistics
 import subprocess
 import tarfile
 import tempfile
@@ -78,6 +79,38 @@ def env_for(tree: Path) -> dict[str, str]:
     env.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")
     env["PYTHONPATH"] = os.pathsep.join([str(tree), *filter(None, [env.get("PYTHONPATH")])])
     return env
+
+
+def rounds(text: str) -> int:
+    """An argparse type for ``--repeat``: a whole number of paired rounds, at least 1."""
+    import argparse
+
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"give a whole number of rounds, at least 1 "
+                                         f"(got {text!r})")
+    return n
+
+
+def paired(run, old_env: dict[str, str], repeat: int) -> tuple[list, list]:
+    """``run(env)`` of the issue's tree (``old_env``) and of this one (``None``): once each
+    to compile or load their caches, then ``repeat`` rounds in turn. Returns (the old
+    tree's results, this tree's), round by round."""
+    run(old_env)
+    run(None)
+    old, new = [], []
+    for _ in range(repeat):
+        old.append(run(old_env))
+        new.append(run(None))
+    return old, new
+
+
+def speedup(old: list[float], new: list[float]) -> float:
+    """The median of the paired rounds' old / new time ratios."""
+    return statistics.median(a / b for a, b in zip(old, new))
 
 
 def verdict(what: str, speedup: float) -> tuple[bool, str]:

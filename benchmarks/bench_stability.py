@@ -61,16 +61,10 @@ def same_run_ratio(repeat: int) -> bool | None:
     if tree is None:
         print(f"no same-run baseline: {why}")
         return None
-    old_env = _baseline.env_for(tree)
     with tempfile.TemporaryDirectory() as cwd:
-        map_process_s(old_env, cwd)  # warm: compile or load each tree's caches
-        map_process_s(None, cwd)
-        old, new = [], []
-        for _ in range(repeat):
-            old.append(map_process_s(old_env, cwd))
-            new.append(map_process_s(None, cwd))
-    speedup = statistics.median(a / b for a, b in zip(old, new))
-    ok, text = _baseline.verdict("stability-map", speedup)
+        old, new = _baseline.paired(lambda env: map_process_s(env, cwd),
+                                    _baseline.env_for(tree), repeat)
+    ok, text = _baseline.verdict("stability-map", _baseline.speedup(old, new))
     print(f"41 x 41 map on 2 workers, new processes, {repeat} paired rounds: this tree "
           f"{statistics.median(new):.2f} s (range {min(new):.2f}-{max(new):.2f}), the issue-15 "
           f"tree {statistics.median(old):.2f} s ({min(old):.2f}-{max(old):.2f})")
@@ -81,7 +75,7 @@ def same_run_ratio(repeat: int) -> bool | None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=41)
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=_baseline.rounds, default=5)
     ap.add_argument("--no-baseline", action="store_true",
                     help="do not run the issue-15 tree beside this one")
     args = ap.parse_args()

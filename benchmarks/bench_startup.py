@@ -66,7 +66,7 @@ def wall(cmd: list[str], cwd: Path, env: dict[str, str] | None = None) -> float:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=_baseline.rounds, default=5)
     ap.add_argument("--no-baseline", action="store_true",
                     help="do not run the issue-15 tree beside this one")
     args = ap.parse_args()
@@ -115,8 +115,7 @@ def main() -> int:
         print(f"no same-run baseline: {why}")
     else:
         k = "chuteviz simulate pitch-10"
-        speedup = statistics.median(a / b for a, b in zip(rows[old], rows[k]))
-        good, text = _baseline.verdict("simulate", speedup)
+        good, text = _baseline.verdict("simulate", _baseline.speedup(rows[old], rows[k]))
         ok &= good
         print(f"{k} against the issue-15 tree in the same rounds ({m[old]:.2f} s): {text}")
     print(f"medians of {args.repeat} paired rounds")

@@ -94,16 +94,11 @@ def monte_carlo_run(tmp: Path, env: dict[str, str] | None = None) -> tuple[float
 
 def monte_carlo(tmp: Path, repeat: int, with_baseline: bool) -> bool:
     tree, why = _baseline.baseline_tree() if with_baseline else (None, "--no-baseline")
-    new, old = [], []
     if tree is None:
-        new.append(monte_carlo_run(tmp))
+        old, new = [], [monte_carlo_run(tmp)]
     else:
-        env = _baseline.env_for(tree)
-        monte_carlo_run(tmp, env)  # warm: compile or load each tree's caches
-        monte_carlo_run(tmp)
-        for _ in range(repeat):
-            old.append(monte_carlo_run(tmp, env))
-            new.append(monte_carlo_run(tmp))
+        old, new = _baseline.paired(lambda env: monte_carlo_run(tmp, env),
+                                    _baseline.env_for(tree), repeat)
     cli = statistics.median(r[0] for r in new)
     cases = statistics.median(r[1] for r in new)
     print(f"\n1000-case Monte Carlo, chuteviz sweep --workers 2 (a new process"
@@ -116,8 +111,8 @@ def monte_carlo(tmp: Path, repeat: int, with_baseline: bool) -> bool:
     if tree is None:
         print(f"no same-run baseline: {why}")
         return good
-    speedup = statistics.median(o[1] / n[1] for o, n in zip(old, new))
-    good, text = _baseline.verdict("monte-carlo", speedup)
+    good, text = _baseline.verdict("monte-carlo", _baseline.speedup([o[1] for o in old],
+                                                                    [n[1] for n in new]))
     oc = [o[1] for o in old]
     print(f"the issue-15 tree's cases, paired: {statistics.median(oc):.1f} s (range "
           f"{min(oc):.1f}-{max(oc):.1f}; {max(o[2] for o in old)} failed); this tree's "
@@ -131,7 +126,7 @@ def main() -> None:
     ap.add_argument("--cases", type=int, default=200)
     ap.add_argument("--no-dask", action="store_true")
     ap.add_argument("--no-monte-carlo", action="store_true")
-    ap.add_argument("--repeat", type=int, default=5, help="paired Monte Carlo rounds")
+    ap.add_argument("--repeat", type=_baseline.rounds, default=5, help="paired Monte Carlo rounds")
     ap.add_argument("--no-baseline", action="store_true",
                     help="do not run the issue-15 tree's Monte Carlo beside this one")
     args = ap.parse_args()
