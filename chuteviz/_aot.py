@@ -325,7 +325,7 @@ def build(kernel: Kernel, jit_module) -> Path | None:
 #: The kernel modules that have a JIT twin, importable by name as ``<module>_jit``: numba's
 #: cache records the module of every function compiled into a cached one, and imports it by
 #: that name when it loads the cache, in whatever process (one on the JIT, too).
-TWINNED = ("chuteviz.physics.dynamics", "chuteviz.telemetry._wire")
+TWINNED = ("chuteviz.physics.dynamics", "chuteviz.physics.linear", "chuteviz.telemetry._wire")
 
 
 class _TwinLoader(importlib.machinery.SourceFileLoader):

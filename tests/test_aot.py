@@ -17,7 +17,7 @@ import pytest
 from conftest import REPO
 
 from chuteviz import _aot
-from chuteviz.physics import dynamics
+from chuteviz.physics import dynamics, linear
 from chuteviz.telemetry import _wire
 
 PRESETS = ("pitch-10", "gust-25-cross", "msl-mars", "droptest-ringsail", "coning-20")
@@ -51,7 +51,8 @@ def _run(tmp_path, label, env_extra):
 
 @pytest.fixture(scope="module")
 def built_module():
-    """Both kernels built (they are, after any first compiling run; this makes sure)."""
+    """The three kernels built (they are, after any first compiling run; this makes
+    sure)."""
     from chuteviz import simulation
 
     if shutil.which(os.environ.get("CC", "gcc")) is None and shutil.which("cc") is None:
@@ -59,9 +60,9 @@ def built_module():
     if not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
         pytest.skip("no Python headers (python3-dev): the modules cannot be built here")
     simulation.ensure_compiled()
-    paths = [_aot.build(dynamics.AOT, _aot.jit_twin(dynamics)),
-             _aot.build(_wire.AOT, _aot.jit_twin(_wire))]
-    for kernel, path in zip((dynamics.AOT, _wire.AOT), paths):
+    kernels = (dynamics, _wire, linear)
+    paths = [_aot.build(k.AOT, _aot.jit_twin(k)) for k in kernels]
+    for kernel, path in zip((k.AOT for k in kernels), paths):
         if path is None:
             failed = _aot.failure_marker(kernel)
             pytest.fail(f"the ahead-of-time build of {kernel.name} failed: "
@@ -81,6 +82,62 @@ def test_compiled_module_gives_the_jit_numbers_to_the_bit_without_numba(tmp_path
     assert sorted(jit.files) == sorted(aot.files)
     differ = [k for k in jit.files if not np.array_equal(jit[k], aot[k], equal_nan=True)]
     assert not differ
+
+
+#: The linear model's every use: modes and damping of five presets, the crossing, the linear
+#: pendulum frequency, a run with it in the margin, and a small map; prints as _RUN does.
+_LINEAR = """
+import json, sys
+import numpy as np
+import chuteviz
+from chuteviz.analysis import resonance, stability
+from chuteviz.physics import linear
+out = {}
+h, v = np.linspace(100.0, 30000.0, 40), np.linspace(5.0, 300.0, 40)
+for name in sys.argv[2].split(","):
+    case = chuteviz.load_case(name)
+    p = stability.modes(case)
+    for k in ("trims", "jacobians", "jacobian_error", "min_damping_ratio",
+              "max_growth_rate_1_s", "crossing_m"):
+        out[name + "/" + k] = np.asarray(getattr(p, k))
+    for k, m in p.modes.items():
+        out[name + "/" + k] = m.damping_ratio + 1j * m.natural_frequency_hz
+    d = stability.least_damping(case)
+    out[name + "/least"] = np.append(d.min_damping_ratio, d.crossing_m)
+    out[name + "/fn"] = resonance.linear_frequency(case, h, v)
+t = chuteviz.simulate(chuteviz.load_case(
+    "pitch-10", overrides=["resonance.natural_frequency=linear"]))
+out["run/fn"], out["run/margin"] = t["natural_frequency_hz"], t["frequency_margin_pct"]
+m = stability.stability_map(
+    chuteviz.load_case("pitch-10"),
+    stability.MapAxis("payload.mass_kg", np.linspace(500.0, 2000.0, 3)),
+    stability.MapAxis("canopy.trailing_distance_m", np.linspace(10.0, 40.0, 2)))
+out["map/zeta"], out["map/cross"] = m.min_damping_ratio, m.crossing_altitude_m
+np.savez(sys.argv[1], **out)
+print(json.dumps({"aot": linear._COMPILED is not None, "numba": "numba" in sys.modules}))
+"""
+
+
+def test_compiled_linear_model_gives_the_jit_numbers_to_the_bit_without_numba(tmp_path,
+                                                                              built_module):
+    """Reference: numba's JIT (CHUTEVIZ_AOT=0) in another process. Trims, Jacobians, every
+    mode, the damping profile and crossing of five presets, the linear pendulum frequency,
+    a run's linear margin and a map: identical, and the compiled process never imports
+    numba (a stability analysis or a sweep case loaded it for about 1.4 s before)."""
+    runs = {}
+    for label, env in (("jit", {"CHUTEVIZ_AOT": "0"}), ("aot", {})):
+        path = tmp_path / f"{label}.npz"
+        r = subprocess.run([sys.executable, "-c", _LINEAR, str(path), ",".join(PRESETS)],
+                           cwd=REPO, env={**os.environ, **env}, capture_output=True,
+                           text=True, timeout=600)
+        assert r.returncode == 0, r.stderr
+        runs[label] = (json.loads(r.stdout.strip().splitlines()[-1]), np.load(path))
+    assert runs["jit"][0] == {"aot": False, "numba": True}
+    assert runs["aot"][0] == {"aot": True, "numba": False}
+    jit, aot = runs["jit"][1], runs["aot"][1]
+    assert sorted(jit.files) == sorted(aot.files)
+    assert [k for k in jit.files if not np.array_equal(jit[k], aot[k], equal_nan=True)] == []
+    assert np.isfinite(jit["pitch-10/fn"]).any()    # the run compared numbers, not NaNs
 
 
 def test_the_key_follows_the_kernel_source(tmp_path):
@@ -222,7 +279,8 @@ def test_the_jit_twins_import_by_name_in_a_jit_process():
     code = ("import importlib, sys\n"
             "from chuteviz.physics import dynamics\n"
             "assert dynamics._COMPILED is None\n"
-            "for name in ('chuteviz.physics.dynamics_jit', 'chuteviz.telemetry._wire_jit'):\n"
+            "for name in ('chuteviz.physics.dynamics_jit', 'chuteviz.physics.linear_jit',\n"
+            "             'chuteviz.telemetry._wire_jit'):\n"
             "    twin = importlib.import_module(name)\n"
             "    assert twin._COMPILED is None and twin._JIT_TWIN, name\n"
             "print('ok')\n")

@@ -367,6 +367,35 @@ def test_small_eigenvalue_solver_matches_lapack():
             assert np.min(np.abs(got - z)) <= tol, (a, got, ref)
 
 
+def test_damping_falls_back_to_lapack_for_a_block_the_compiled_solver_misses(monkeypatch):
+    """damping_profile takes a block's eigenvalues from LAPACK (numpy.linalg.eigvals) when
+    the compiled solver does not converge on it. Reference: the compiled solver itself, on
+    the baseline's Jacobians; with every block reported as missed, the fallback gives the
+    same least damping ratio and largest real part to 1e-10 (of 1, and of the largest
+    eigenvalue modulus [1/s])."""
+    from chuteviz.physics import linear
+
+    case = load_case("baseline")
+    p = st.modes(case)
+    ok = np.ones(len(p.altitude_m), dtype=bool)     # modes trims at every altitude or raises
+    tol = st._neutral_tol(case)
+    zeta, sigma = linear.damping_profile(p.jacobians, ok, tol)
+    np.testing.assert_array_equal(zeta, p.min_damping_ratio)   # what modes reports
+    converged = linear.damping_converged
+
+    def misses_every_block(jacs, ok, neutral_tol):
+        z, s, failed = converged(jacs, ok, neutral_tol)
+        z[:], s[:] = 2.0, -1e300                   # nothing found: both blocks left out
+        failed[:] = True
+        return z, s, failed
+
+    monkeypatch.setattr(linear, "damping_converged", misses_every_block)
+    z_lapack, s_lapack = linear.damping_profile(p.jacobians, ok, tol)
+    scale = max(np.abs(np.linalg.eigvals(j)).max() for j in p.jacobians)
+    np.testing.assert_allclose(z_lapack, zeta, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(s_lapack, sigma, rtol=0, atol=1e-10 * scale)
+
+
 def test_the_keys_a_map_refuses_do_not_enter_the_linear_modes():
     """The map refuses axes under NOT_IN_LINEAR_MODEL because the modes ignore them: the
     release state, the wind, the solver and the resonance settings leave every eigenvalue

@@ -54,17 +54,13 @@ from types import MappingProxyType
 from typing import Mapping, Sequence
 
 import numpy as np
-from numba import njit
 
 from chuteviz.analysis.metrics import BANDS
 from chuteviz.case import Case, CaseError, check_case, replace_value
 from chuteviz.errors import ChutevizError
-from chuteviz.physics import aero, eigen, linear, shedding
+from chuteviz.physics import aero, shedding
 from chuteviz.physics import dynamics as dyn
-from chuteviz.physics.linear import LAT, LON, STATE
-from chuteviz.physics.linear import frozen as _frozen
-from chuteviz.physics.linear import jacobian_columns as _jacobian_columns
-from chuteviz.physics.linear import reduced_rhs as _f
+from chuteviz.physics.linear import LAT, LON, STATE, damping_profile, linearise_profile
 from chuteviz.simulation.packing import (
     PackedCase,
     aero_for,
@@ -84,200 +80,6 @@ DEFAULT_ALTITUDES_M = np.linspace(0.0, 80000.0, 161)
 
 class StabilityError(ChutevizError):
     """No trim, or a bad stability request."""
-
-
-# ------------------------------------------------------------------------------------------
-# compiled core (the reduced right-hand side and its Jacobian are in chuteviz.physics.linear)
-
-#: Reduced state and equation indexes of the trim's Newton iteration: (u, w, r_y) against
-#: the u', w' and Q' equations (v = P = Q = r_x = 0 by symmetry).
-_TRIM_X = np.array([0, 2, 6])
-_TRIM_F = np.array([0, 2, 4])
-
-
-_ALL_COLUMNS = np.arange(7)
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _solve3(a, b, x):
-    """x = -a^-1 b for 3 x 3 ``a`` by Gaussian elimination with partial pivoting (``a`` and
-    ``b`` are overwritten). False if ``a`` is singular: a zero or non-finite pivot."""
-    for c in range(3):
-        p = c
-        for r in range(c + 1, 3):
-            if abs(a[r, c]) > abs(a[p, c]):
-                p = r
-        if not abs(a[p, c]) > 1e-300:
-            return False
-        if p != c:
-            for k in range(3):
-                a[c, k], a[p, k] = a[p, k], a[c, k]
-            b[c], b[p] = b[p], b[c]
-        for r in range(c + 1, 3):
-            f = a[r, c] / a[c, c]
-            for k in range(c, 3):
-                a[r, k] -= f * a[c, k]
-            b[r] -= f * b[c]
-    for c in range(2, -1, -1):
-        acc = -b[c]
-        for k in range(c + 1, 3):
-            acc -= a[c, k] * x[k]
-        x[c] = acc / a[c, c]
-    return True
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _trim(h, q, table, aero, g_u, g_w, g_ry, y, dy, aux, x, f0, full, xp, f1, f2, jac, rhs_v,
-          dx):
-    """Newton on (u, w, r_y) with v = P = Q = r_x = 0 from the guess (g_u, g_w, g_ry), into
-    ``x``; the other arrays are scratch. Returns (converged, residual)."""
-    for k in range(7):
-        x[k] = 0.0
-    x[0], x[2], x[6] = g_u, g_w, g_ry
-    res = 1e300
-    for _ in range(40):
-        _f(x, h, q, table, aero, y, dy, aux, f0)
-        scale_a = q[dyn.P_G]
-        res = max(abs(f0[0]), abs(f0[2])) / scale_a + abs(f0[4]) / (scale_a / q[dyn.P_L])
-        if res < 1e-12:
-            return True, res
-        # only the three columns Newton uses (the same numbers as the full Jacobian's)
-        _jacobian_columns(x, _TRIM_X, h, q, table, aero, linear.JACOBIAN_STEP, y, dy, aux, xp,
-                          f1, f2, full)
-        finite = True
-        for i in range(3):
-            rhs_v[i] = f0[_TRIM_F[i]]
-            for j in range(3):
-                jac[i, j] = full[_TRIM_F[i], _TRIM_X[j]]
-                finite = finite and math.isfinite(jac[i, j])
-        if not finite or not _solve3(jac, rhs_v, dx):
-            return False, res
-        # damp steps that would flip the descent or jump far in angle
-        lim = 1.0
-        if abs(dx[1]) > 0.5 * abs(x[2]):
-            lim = min(lim, 0.5 * abs(x[2]) / abs(dx[1]))
-        if abs(dx[2]) > 0.2:
-            lim = min(lim, 0.2 / abs(dx[2]))
-        for j in range(3):
-            x[_TRIM_X[j]] += lim * dx[j]
-    return False, res
-
-
-@njit(cache=True, error_model="numpy")
-def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess, with_error=True):
-    """Trim and Jacobian at each altitude (top to bottom, each trim warm-starting the next).
-
-    Returns (trims (n, 7), jacobians (n, 7, 7), jacobian errors (n,), density (n,), aux (n,
-    NAUX), converged (n,)). ``v_guess[i]`` is the analytic steady-descent speed at altitude i.
-    ``with_error=False`` skips the error estimate (a second Jacobian at twice the step; the
-    errors are then NaN): the stability map does not use it.
-    """
-    n = altitudes.shape[0]
-    trims = np.full((n, 7), np.nan)
-    jacs = np.full((n, 7, 7), np.nan)
-    errs = np.full(n, np.nan)
-    rhos = np.zeros(n)
-    auxs = np.zeros((n, dyn.NAUX))
-    ok = np.zeros(n, dtype=np.bool_)
-    y = np.zeros(dyn.NY)
-    dy = np.zeros(dyn.NY)
-    aux = np.zeros(dyn.NAUX)
-    xp, f1, f2 = np.empty(7), np.empty(7), np.empty(7)
-    j2 = np.zeros((7, 7))
-    f = np.zeros(7)
-    x, f0, full = np.zeros(7), np.zeros(7), np.zeros((7, 7))
-    jac, rhs_v, dx = np.zeros((3, 3)), np.zeros(3), np.zeros(3)
-    q, table = p.copy(), np.empty((2, 4))
-    order = np.argsort(-altitudes)
-    prev = np.zeros(3)
-    have_prev = False
-    for k in range(n):
-        i = order[k]
-        h = altitudes[i]
-        rhos[i] = _frozen(h, p, atm, q, table)
-        # from the previous trim scaled to this density (V ~ rho^-1/2 at steady descent),
-        # else, or if that fails, from the analytic steady descent at the trim angle
-        fresh_u, fresh_w = v_guess[i] * math.sin(alpha_trim), v_guess[i] * math.cos(alpha_trim)
-        conv = False
-        if have_prev:
-            r = v_guess[i] / max(math.sqrt(prev[0] ** 2 + prev[1] ** 2), 1e-9)
-            conv, _ = _trim(h, q, table, aero, prev[0] * r, prev[1] * r, prev[2], y, dy, aux, x,
-                            f0, full, xp, f1, f2, jac, rhs_v, dx)
-        if not conv:
-            conv, _ = _trim(h, q, table, aero, fresh_u, fresh_w, 0.0, y, dy, aux, x, f0, full,
-                            xp, f1, f2, jac, rhs_v, dx)
-        if not conv:
-            continue
-        if not linear.within_mach_table(x, q, table):
-            continue  # no numbers from a canopy table beyond its last Mach row
-        ok[i] = True
-        prev[0], prev[1], prev[2] = x[0], x[2], x[6]
-        have_prev = True
-        trims[i] = x
-        j1 = jacs[i]
-        j1[:, :] = 0.0
-        _jacobian_columns(x, _ALL_COLUMNS, h, q, table, aero, linear.JACOBIAN_STEP, y, dy, aux,
-                          xp, f1, f2, j1)
-        if with_error:
-            _jacobian_columns(x, _ALL_COLUMNS, h, q, table, aero, 2.0 * linear.JACOBIAN_STEP,
-                              y, dy, aux, xp, f1, f2, j2)
-            big = np.max(np.abs(j1))
-            errs[i] = np.max(np.abs(j1 - j2)) / big if big > 0 else 0.0
-        _f(x, h, q, table, aero, y, dy, aux, f)  # at the trim, so aux holds its condition
-        auxs[i] = aux
-    return trims, jacs, errs, rhos, auxs, ok
-
-
-@njit(cache=True, error_model="numpy")
-def _block_eigs(jac, idx):
-    """LAPACK's eigenvalues of the block ``jac[idx][:, idx]`` (the fallback)."""
-    m = idx.shape[0]
-    a = np.empty((m, m), dtype=np.complex128)
-    for i in range(m):
-        for j in range(m):
-            a[i, j] = jac[idx[i], idx[j]]
-    return np.linalg.eigvals(a)
-
-
-@njit(cache=True, error_model="numpy")
-def damping_profile(jacs, ok, neutral_tol):
-    """Least damping ratio and largest real part over all eigenvalues at each altitude,
-    leaving out neutral eigenvalues (|lambda| < neutral_tol: the glide azimuth). The
-    eigenvalues of each block come from :func:`chuteviz.physics.eigen.eigenvalues`, or from
-    LAPACK if its iteration does not converge."""
-    n = jacs.shape[0]
-    zeta = np.full(n, np.nan)
-    sigma = np.full(n, np.nan)
-    lon = np.array([0, 2, 4, 6])
-    lat = np.array([1, 3, 5])
-    a = np.empty((4, 4))
-    wr = np.empty(4)
-    wi = np.empty(4)
-    for i in range(n):
-        if not ok[i]:
-            continue
-        zmin = 2.0
-        smax = -1e300
-        for blk in range(2):
-            idx = lon if blk == 0 else lat
-            m = idx.shape[0]
-            for r in range(m):
-                for c in range(m):
-                    a[r, c] = jacs[i, idx[r], idx[c]]
-            if eigen.eigenvalues(a, m, wr, wi):
-                ev = wr[:m] + 1j * wi[:m]
-            else:
-                ev = _block_eigs(jacs[i], idx)
-            for lam in ev:
-                mag = abs(lam)
-                if mag < neutral_tol:
-                    continue
-                z = -lam.real / mag
-                zmin = min(zmin, z)
-                smax = max(smax, lam.real)
-        zeta[i] = zmin
-        sigma[i] = smax
-    return zeta, sigma
 
 
 # ------------------------------------------------------------------------------------------
@@ -668,22 +470,27 @@ def _validate_key(case: Case, key: str, value: float) -> Case:
 
 
 def _map_cell(args):
-    """Least damping, largest growth rate and crossing altitude of one map cell."""
+    """Least damping ratio at each altitude, crossing altitude and whether every altitude
+    trimmed, of one map cell."""
     case, overrides, h, tol = args
     c = case
     for key, value in overrides.items():
         c = replace_value(c, key, value)
     packed, _, alpha_t, _, _, jacs, _, _, _, ok = _linearise(c, h, 0, False)
-    zeta, sigma, cross = _damping(c, packed, alpha_t, h, jacs, ok, tol, resolution_m=10.0)
-    return zeta, sigma, cross, bool(ok.all())
+    zeta, _, cross = _damping(c, packed, alpha_t, h, jacs, ok, tol, resolution_m=10.0)
+    return zeta, cross, bool(ok.all())
 
 
 def _band_min(h, zeta, top, bottom):
-    sel = (h <= top) & (h >= bottom) & np.isfinite(zeta)
-    if not sel.any():
-        return float("nan"), float("nan")
-    k = np.argmin(np.where(sel, zeta, np.inf))
-    return float(zeta[k]), float(h[k])
+    """The least of each row of ``zeta`` (cells, altitudes) over the altitudes ``h`` in
+    [bottom, top], and the altitude where it is (the first, on a tie); NaN for a row with no
+    finite value there."""
+    sel = (h <= top) & (h >= bottom)
+    z = np.where(sel & np.isfinite(zeta), zeta, np.inf)
+    k = np.argmin(z, axis=1)
+    least = z[np.arange(len(z)), k]
+    found = np.isfinite(least)
+    return np.where(found, least, np.nan), np.where(found, h[k], np.nan)
 
 
 #: Case-key prefixes the linear model does not read: its modes are about the steady-descent
@@ -738,18 +545,11 @@ def stability_map(case: Case, x: MapAxis, y: MapAxis, altitudes_m: Altitudes = N
     else:
         results = collect(map(_map_cell, jobs))
     ny, nx = len(y.values), len(x.values)
-    zmin = np.full((ny, nx), np.nan)
-    zalt = np.full((ny, nx), np.nan)
-    cross = np.full((ny, nx), np.nan)
-    bands = {b.tag: np.full((ny, nx), np.nan) for b in BANDS}
-    failed = 0
-    for k, (zeta, _sigma, crossing, ok) in enumerate(results):
-        j, i = divmod(k, nx)
-        failed += not ok
-        zmin[j, i], zalt[j, i] = _band_min(h, zeta, top, bottom)
-        cross[j, i] = crossing
-        for b in BANDS:
-            bands[b.tag][j, i] = _band_min(h, zeta, b.top_m, b.bottom_m)[0]
+    zeta = np.array([r[0] for r in results]).reshape(ny * nx, len(h))
+    cross = np.array([r[1] for r in results], dtype=float).reshape(ny, nx)
+    failed = sum(not r[2] for r in results)
+    zmin, zalt = (a.reshape(ny, nx) for a in _band_min(h, zeta, top, bottom))
+    bands = {b.tag: _band_min(h, zeta, b.top_m, b.bottom_m)[0].reshape(ny, nx) for b in BANDS}
     if failed == len(results):
         raise StabilityError(f"{case.name}: no trim found anywhere on the map")
     return StabilityMap(case, x, y, h, (top, bottom), zmin, zalt, cross,

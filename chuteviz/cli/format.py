@@ -39,11 +39,13 @@ def notice_if_slow(message: str, after_s: float = 1.0):
         thread.join()   # no thread left behind (the worker pools fork only a single thread)
 
 
-def compile_kernels() -> None:
+def compile_kernels(linear_model: bool = False) -> None:
     """Compile (or load from numba's cache) the integrator, saying so when it is slow. On
     numba's JIT this also builds the ahead-of-time modules (chuteviz._aot): the
-    integrator's, and the MCAP codec's when the integrator's was missing (a first run) or
-    when this command has loaded the codec on the JIT (it reads or writes a log)."""
+    integrator's; the MCAP codec's when the integrator's was missing (a first run) or when
+    this command has loaded the codec on the JIT (it reads or writes a log); and the linear
+    model's on a first run, when this command has loaded it on the JIT, or when it will use
+    it (``linear_model``: stability analyses, sweeps' linear crossing)."""
     from chuteviz import _aot
     from chuteviz.physics import dynamics
     from chuteviz.simulation import ensure_compiled
@@ -56,6 +58,22 @@ def compile_kernels() -> None:
             from chuteviz.telemetry import _wire
 
             _wire.build_ahead_of_time()
+    if _aot.enabled() and (first or linear_model or "chuteviz.physics.linear" in sys.modules):
+        compile_linear_model()
+
+
+def compile_linear_model() -> None:
+    """On numba's JIT, build the linear model's ahead-of-time module (chuteviz._aot) for
+    later processes, saying so when it is slow; nothing when it is loaded already."""
+    from chuteviz import _aot
+
+    if not _aot.enabled():
+        return
+    with notice_if_slow("compiling the linear model with numba (first run only, about 30 s; "
+                        "later runs load it) ..."):
+        from chuteviz.physics import linear
+
+        linear.build_ahead_of_time()
 
 
 class RunProgress:

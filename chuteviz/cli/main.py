@@ -14,7 +14,13 @@ from typing import Sequence
 
 from chuteviz import __version__
 from chuteviz.case import EQUATION_FORMS, STROUHAL_MAX, load_case, preset_names
-from chuteviz.cli.format import ProgressPrinter, RunProgress, compile_kernels, format_summary
+from chuteviz.cli.format import (
+    ProgressPrinter,
+    RunProgress,
+    compile_kernels,
+    compile_linear_model,
+    format_summary,
+)
 from chuteviz.errors import ChutevizError, OutputExistsError
 
 #: ``chuteviz info`` exit codes for a log it could read but that is not whole (2 is an error).
@@ -301,7 +307,7 @@ def cmd_sweep(args) -> int:
     where = f"Dask scheduler {args.dask}" if args.dask else _count(workers, "local worker")
     print(f"{spec.name}: {_count(spec.n_cases, 'case')} on {where} -> {args.output}",
           flush=True)
-    compile_kernels()
+    compile_kernels(linear_model=True)   # the cases' linear crossing
     try:
         res = run_sweep(spec, args.output, workers=workers, dask=args.dask,
                         save_mcap=True if args.save_mcap else None, force=args.force,
@@ -344,6 +350,7 @@ def cmd_stability(args) -> int:
 
         claim_folder(args.output, sa.MAP_FILES if args.map else sa.PROFILE_FILES,
                      overwrite=args.force)
+    compile_linear_model()
     if args.map:
         x, y = (map_axis(a) for a in args.map)
         fixed = _set_keys(args)

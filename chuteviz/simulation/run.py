@@ -328,7 +328,7 @@ def _hand_out(run: _Integration, n: int, sinks: Sequence[Sink],
     last sample (a view). With ``resonance.natural_frequency = "linear"`` their f_n and
     margin are filled in first (the kernel writes the IV.B values there)."""
     if run.linear_trim_rad is not None:
-        from chuteviz.physics.linear import fill_resonance  # numba's JIT: imported on demand
+        from chuteviz.physics.linear import fill_resonance  # imported on demand
 
         p = run.packed
         fill_resonance(run.out, run.n_out, run.n_out + n, run.linear_trim_rad, p.params, p.atm,
