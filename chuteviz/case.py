@@ -18,6 +18,7 @@ import math
 import re
 import tomllib
 import typing
+import weakref
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -477,6 +478,20 @@ def _field_value(f: dataclasses.Field, tp, raw, key: str):
     return value
 
 
+#: The cases that passed every check: built by :func:`case_from_dict` (so by ``load_case`` and
+#: ``with_overrides``) or :func:`replace_value`, or checked by :func:`check_case` once.
+#: :func:`check_case` does not check them again (1 ms of a 14 ms sweep case). A case and
+#: everything in it are frozen and immutable, so a checked case stays valid; a changed copy
+#: (``dataclasses.replace``) is a new object and is checked. Weak values keyed by ``id``:
+#: nothing is kept alive, and an entry leaves with its case.
+_CHECKED: "weakref.WeakValueDictionary[int, Case]" = weakref.WeakValueDictionary()
+
+
+def _checked(case: "Case") -> "Case":
+    _CHECKED[id(case)] = case
+    return case
+
+
 def check_case(case: "Case") -> None:
     """Apply every check :func:`load_case` applies to a file to a case built in Python
     (constructed directly, or changed with ``dataclasses.replace``, which bypass them): each
@@ -494,8 +509,11 @@ def check_case(case: "Case") -> None:
     if not isinstance(case, Case):
         raise TypeError(f"expected a chuteviz Case, got {type(case).__name__} {case!r:.60}; "
                         "load one with chuteviz.load_case('pitch-10')")
+    if _CHECKED.get(id(case)) is case:
+        return
     _check_tree(case, "")
     _validate_case(case)
+    _checked(case)
 
 
 def _check_tree(obj, prefix: str) -> None:
@@ -537,7 +555,7 @@ def replace_value(case: "Case", key: str, value) -> "Case":
     for obj, name in zip(reversed(objs[:-1]), reversed(names[:-1])):
         new = dataclasses.replace(obj, **{name: new})
     _validate_case(new)
-    return new
+    return _checked(new)
 
 
 def _validate_gusts(w: WindSpec) -> None:
@@ -597,7 +615,7 @@ def case_from_dict(data: dict, source: str | None = None) -> Case:
         if source and not e.source:
             raise CaseError(e.key, e.problem, source) from None
         raise
-    return case
+    return _checked(case)
 
 
 def case_to_dict(case) -> dict:

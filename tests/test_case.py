@@ -247,6 +247,41 @@ def test_a_case_built_in_python_is_checked_like_a_case_file():
         chuteviz.resonance("pitch-10.mcap")
 
 
+def test_check_case_checks_each_case_object_once(monkeypatch):
+    """A case that load_case, with_overrides or replace_value built, or that check_case
+    passed, is not walked again (frozen, so it cannot have changed; the walk was 1 ms of a
+    sweep case); a copy changed with dataclasses.replace is a new object and is, and a bad
+    one is refused every time it is given."""
+    import dataclasses
+
+    from chuteviz import case as case_module
+    from chuteviz.case import check_case, replace_value
+
+    walked = []
+    walk = case_module._check_tree
+
+    def counted(obj, prefix):
+        if not prefix:          # the walk's top: a whole case
+            walked.append(obj)
+        walk(obj, prefix)
+
+    monkeypatch.setattr(case_module, "_check_tree", counted)
+    base = load_case("pitch-10")
+    for built in (base, base.with_overrides({"payload.mass_kg": 900.0}),
+                  replace_value(base, "canopy.diameter_m", 20.0)):
+        check_case(built)
+    assert walked == []
+    copy = dataclasses.replace(base, payload=dataclasses.replace(base.payload, mass_kg=800.0))
+    check_case(copy)
+    check_case(copy)
+    assert walked == [copy]
+    bad = dataclasses.replace(base, payload=dataclasses.replace(base.payload, mass_kg=-1.0))
+    for _ in range(2):
+        with pytest.raises(CaseError, match="payload.mass_kg: must be > 0 kg"):
+            check_case(bad)
+    assert walked == [copy, bad, bad]
+
+
 def test_a_case_based_on_a_preset_is_named_after_its_own_file(tmp_path):
     """Its runs must not carry the preset's name (an overlay of both would show two
     'pitch-10'), nor its description; what the file sets is kept."""

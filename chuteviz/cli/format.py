@@ -69,7 +69,7 @@ def compile_linear_model() -> None:
 
     if not _aot.enabled():
         return
-    with notice_if_slow("compiling the linear model with numba (first run only, about 30 s; "
+    with notice_if_slow("compiling the linear model with numba (first run only, about a minute; "
                         "later runs load it) ..."):
         from chuteviz.physics import linear
 
