@@ -479,7 +479,8 @@ def _field_value(f: dataclasses.Field, tp, raw, key: str):
 
 
 #: The cases that passed every check: built by :func:`case_from_dict` (so by ``load_case`` and
-#: ``with_overrides``) or :func:`replace_value`, or checked by :func:`check_case` once.
+#: ``with_overrides``), by :func:`replace_value` from such a case, or checked by
+#: :func:`check_case` once.
 #: :func:`check_case` does not check them again (1 ms of a 14 ms sweep case). A case and
 #: everything in it are frozen and immutable, so a checked case stays valid; a changed copy
 #: (``dataclasses.replace``) is a new object and is checked. Weak values keyed by ``id``:
@@ -555,7 +556,8 @@ def replace_value(case: "Case", key: str, value) -> "Case":
     for obj, name in zip(reversed(objs[:-1]), reversed(names[:-1])):
         new = dataclasses.replace(obj, **{name: new})
     _validate_case(new)
-    return _checked(new)
+    # the other fields are the given case's: checked only if that case was
+    return _checked(new) if _CHECKED.get(id(case)) is case else new
 
 
 def _validate_gusts(w: WindSpec) -> None:

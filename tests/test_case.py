@@ -248,10 +248,10 @@ def test_a_case_built_in_python_is_checked_like_a_case_file():
 
 
 def test_check_case_checks_each_case_object_once(monkeypatch):
-    """A case that load_case, with_overrides or replace_value built, or that check_case
-    passed, is not walked again (frozen, so it cannot have changed; the walk was 1 ms of a
-    sweep case); a copy changed with dataclasses.replace is a new object and is, and a bad
-    one is refused every time it is given."""
+    """A case that load_case or with_overrides built (or replace_value, from such a case),
+    or that check_case passed, is not walked again (frozen, so it cannot have changed; the
+    walk was 1 ms of a sweep case); a copy changed with dataclasses.replace is a new object
+    and is, and a bad one is refused every time it is given."""
     import dataclasses
 
     from chuteviz import case as case_module
@@ -280,6 +280,12 @@ def test_check_case_checks_each_case_object_once(monkeypatch):
         with pytest.raises(CaseError, match="payload.mass_kg: must be > 0 kg"):
             check_case(bad)
     assert walked == [copy, bad, bad]
+    # replace_value checks only the key it changes: from an unchecked case, its result is
+    # walked, and the bad field found
+    still_bad = replace_value(bad, "canopy.diameter_m", 20.0)
+    with pytest.raises(CaseError, match="payload.mass_kg: must be > 0 kg"):
+        check_case(still_bad)
+    assert walked == [copy, bad, bad, still_bad]
 
 
 def test_a_case_based_on_a_preset_is_named_after_its_own_file(tmp_path):
