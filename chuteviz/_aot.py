@@ -322,6 +322,15 @@ def build(kernel: Kernel, jit_module) -> Path | None:
     return target
 
 
+def build_missing(module) -> Path | None:
+    """For a kernel module (its ``AOT`` declaration, its ``_COMPILED`` module or None) that
+    runs on numba's JIT in this process: :func:`build` its ahead-of-time module for later
+    processes. Nothing (None) when the compiled module is loaded already."""
+    if module._COMPILED is not None:
+        return None
+    return build(module.AOT, module)
+
+
 #: The kernel modules that have a JIT twin, importable by name as ``<module>_jit``: numba's
 #: cache records the module of every function compiled into a cached one, and imports it by
 #: that name when it loads the cache, in whatever process (one on the JIT, too).

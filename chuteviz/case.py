@@ -493,6 +493,10 @@ def _checked(case: "Case") -> "Case":
     return case
 
 
+def _is_checked(case: "Case") -> bool:
+    return _CHECKED.get(id(case)) is case
+
+
 def check_case(case: "Case") -> None:
     """Apply every check :func:`load_case` applies to a file to a case built in Python
     (constructed directly, or changed with ``dataclasses.replace``, which bypass them): each
@@ -510,7 +514,7 @@ def check_case(case: "Case") -> None:
     if not isinstance(case, Case):
         raise TypeError(f"expected a chuteviz Case, got {type(case).__name__} {case!r:.60}; "
                         "load one with chuteviz.load_case('pitch-10')")
-    if _CHECKED.get(id(case)) is case:
+    if _is_checked(case):
         return
     _check_tree(case, "")
     _validate_case(case)
@@ -557,7 +561,7 @@ def replace_value(case: "Case", key: str, value) -> "Case":
         new = dataclasses.replace(obj, **{name: new})
     _validate_case(new)
     # the other fields are the given case's: checked only if that case was
-    return _checked(new) if _CHECKED.get(id(case)) is case else new
+    return _checked(new) if _is_checked(case) else new
 
 
 def _validate_gusts(w: WindSpec) -> None:

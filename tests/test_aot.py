@@ -40,10 +40,12 @@ print(json.dumps({"aot": dynamics._COMPILED is not None, "numba": "numba" in sys
 """
 
 
-def _run(tmp_path, label, env_extra):
+def _run(tmp_path, label, env_extra, script=_RUN):
+    """``script`` (``_RUN`` or ``_LINEAR``) on the presets in a new process: the mode it
+    printed and the arrays it saved."""
     env = {**os.environ, **env_extra}
     path = tmp_path / f"{label}.npz"
-    r = subprocess.run([sys.executable, "-c", _RUN, str(path), ",".join(PRESETS)], cwd=REPO,
+    r = subprocess.run([sys.executable, "-c", script, str(path), ",".join(PRESETS)], cwd=REPO,
                        env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout.strip().splitlines()[-1]), np.load(path)
@@ -124,17 +126,10 @@ def test_compiled_linear_model_gives_the_jit_numbers_to_the_bit_without_numba(tm
     mode, the damping profile and crossing of five presets, the linear pendulum frequency,
     a run's linear margin and a map: identical, and the compiled process never imports
     numba (a stability analysis or a sweep case loaded it for about 1.4 s before)."""
-    runs = {}
-    for label, env in (("jit", {"CHUTEVIZ_AOT": "0"}), ("aot", {})):
-        path = tmp_path / f"{label}.npz"
-        r = subprocess.run([sys.executable, "-c", _LINEAR, str(path), ",".join(PRESETS)],
-                           cwd=REPO, env={**os.environ, **env}, capture_output=True,
-                           text=True, timeout=600)
-        assert r.returncode == 0, r.stderr
-        runs[label] = (json.loads(r.stdout.strip().splitlines()[-1]), np.load(path))
-    assert runs["jit"][0] == {"aot": False, "numba": True}
-    assert runs["aot"][0] == {"aot": True, "numba": False}
-    jit, aot = runs["jit"][1], runs["aot"][1]
+    mode_jit, jit = _run(tmp_path, "jit", {"CHUTEVIZ_AOT": "0"}, _LINEAR)
+    mode_aot, aot = _run(tmp_path, "aot", {}, _LINEAR)
+    assert mode_jit == {"aot": False, "numba": True}
+    assert mode_aot == {"aot": True, "numba": False}
     assert sorted(jit.files) == sorted(aot.files)
     assert [k for k in jit.files if not np.array_equal(jit[k], aot[k], equal_nan=True)] == []
     assert np.isfinite(jit["pitch-10/fn"]).any()    # the run compared numbers, not NaNs

@@ -57,8 +57,8 @@ def compile_kernels(linear_model: bool = False) -> None:
         if _aot.enabled() and (first or "chuteviz.telemetry._wire" in sys.modules):
             from chuteviz.telemetry import _wire
 
-            _wire.build_ahead_of_time()
-    if _aot.enabled() and (first or linear_model or "chuteviz.physics.linear" in sys.modules):
+            _aot.build_missing(_wire)
+    if first or linear_model or "chuteviz.physics.linear" in sys.modules:
         compile_linear_model()
 
 
@@ -73,7 +73,7 @@ def compile_linear_model() -> None:
                         "later runs load it) ..."):
         from chuteviz.physics import linear
 
-        linear.build_ahead_of_time()
+        _aot.build_missing(linear)
 
 
 class RunProgress:

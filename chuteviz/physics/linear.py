@@ -20,7 +20,6 @@ Like the integrator, these kernels are also compiled ahead of time (:mod:`chutev
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 
@@ -402,13 +401,6 @@ def damping_profile(jacs, ok, neutral_tol):
             zeta[i] = min(zeta[i], float(np.min(-lam.real[keep] / mag[keep])))
             sigma[i] = max(sigma[i], float(np.max(lam.real[keep])))
     return zeta, sigma
-
-
-def build_ahead_of_time() -> None:
-    """On numba's JIT, build this module's ahead-of-time module for later processes (once
-    per source version; see :mod:`chuteviz._aot`)."""
-    if _COMPILED is None:
-        _aot.build(AOT, sys.modules[__name__])
 
 
 if _COMPILED is not None:  # the ahead-of-time compiled entry points (same code, see _aot)

@@ -60,8 +60,7 @@ def ensure_compiled() -> float:
     t0 = time.perf_counter()
     run = _Integration(pack(Case()), capacity=64)
     run.advance(0.05, output_dt_s=0.05)
-    if dyn._COMPILED is None:  # on numba's JIT: build the ahead-of-time module for next time
-        _aot.build(dyn.AOT, dyn)
+    _aot.build_missing(dyn)  # on numba's JIT: the ahead-of-time module for next time
     _compiled["done"] = True
     _compiled["seconds"] = time.perf_counter() - t0
     return _compiled["seconds"]

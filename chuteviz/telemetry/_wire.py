@@ -9,8 +9,6 @@ schema, not only chuteviz's.
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 from mcap.opcode import Opcode
 
@@ -547,13 +545,6 @@ def decode_chunk(buf, start, chan_index, number_to_slot, row0, out, tf_id, names
             count[k] += 1
         p = end
     return CHUNK_DONE, p
-
-
-def build_ahead_of_time() -> None:
-    """On numba's JIT, build this codec's ahead-of-time module for later processes (once
-    per source version, a few seconds; see :mod:`chuteviz._aot`)."""
-    if _COMPILED is None:
-        _aot.build(AOT, sys.modules[__name__])
 
 
 if _COMPILED is not None:  # the ahead-of-time compiled entry points (same code, see _aot)
