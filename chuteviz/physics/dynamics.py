@@ -560,8 +560,11 @@ def rhs(t, y, p, atm, aero, wind, gusts, gust_t0, dy, aux, with_aux=True, with_d
 
 #: :func:`rhs` inlined into the integrator's stage loop (its one call site there), which
 #: saves passing seven arrays and five scalars per stage: -4.5 % integration time, measured
-#: paired. Same code, so the same numbers. Inlining the other two call sites as well was
-#: -7 % but doubled the compile time; not done.
+#: paired. Same code, so the same numbers. Also inlined into :func:`_emit`, once per output
+#: sample: -3 % of a Monte Carlo case at 5 Hz, for 2 s more compile time (both measured in
+#: one process, interleaved). An earlier measurement, with two more call sites inlined,
+#: gave -7 % but twice the compile time; not done.
+#: :mod:`chuteviz.physics.linear` inlines it into its reduced right-hand side the same way.
 _rhs_inline = njit(cache=True, error_model="numpy", inline="always", _nrt=False)(
     rhs.py_func if hasattr(rhs, "py_func") else rhs)
 
@@ -653,7 +656,7 @@ def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
     for j in range(NY):
         ys[j] = y[j]
     ys[8], ys[9], ys[10], ys[11] = w, x, yy, z
-    rhs(t, ys, p, atm, aero, wind, gusts, gust_t0, scratch_dy, aux, True, False)
+    _rhs_inline(t, ys, p, atm, aero, wind, gusts, gust_t0, scratch_dy, aux, True, False)
     o[O_TIME] = t
     for j in range(5):  # STATE_OUTPUTS: u, v, w, P, Q
         o[O_U + j] = ys[3 + j]

@@ -95,7 +95,8 @@ def reduced_rhs(x, h, q, table, aero, y, dy, aux, out, with_aux):
     y[9] = s * rx
     y[10] = s * ry
     y[11] = 0.0
-    dyn.rhs(0.0, y, q, table, aero, _NO_WIND, _NO_GUSTS, _NO_ONSETS, dy, aux, with_aux, True)
+    dyn._rhs_inline(0.0, y, q, table, aero, _NO_WIND, _NO_GUSTS, _NO_ONSETS, dy, aux, with_aux,
+                    True)
     out[0] = dy[3]
     out[1] = dy[4]
     out[2] = dy[5]
@@ -106,6 +107,13 @@ def reduced_rhs(x, h, q, table, aero, y, dy, aux, out, with_aux):
     # (r x omega)/2 has no x or y part for omega = (P, Q, 0) and r = (r_x, r_y, 0)
     out[5] = x[3]
     out[6] = x[4]
+
+
+#: :func:`reduced_rhs` (which inlines the integrator's right-hand side) inlined into the
+#: Jacobian's one call site: with both, a 161-altitude linearisation took 2.47 us an altitude
+#: against 3.23 (-24 %, paired runs on numba's JIT), with the same numbers to the bit.
+_reduced_rhs_inline = njit(cache=True, error_model="numpy", inline="always", _nrt=False)(
+    reduced_rhs.py_func if hasattr(reduced_rhs, "py_func") else reduced_rhs)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -120,10 +128,10 @@ def jacobian_columns(x, cols, h, q, table, aero, rel, y, dy, aux, xp, f1, f2, ja
         step = rel * scale
         for k in range(7):
             xp[k] = x[k]
-        xp[j] = x[j] + step
-        reduced_rhs(xp, h, q, table, aero, y, dy, aux, f1, False)
-        xp[j] = x[j] - step
-        reduced_rhs(xp, h, q, table, aero, y, dy, aux, f2, False)
+        for side in range(2):  # one call site, so one inlined copy of the RHS
+            xp[j] = x[j] + step if side == 0 else x[j] - step
+            _reduced_rhs_inline(xp, h, q, table, aero, y, dy, aux, f1 if side == 0 else f2,
+                                False)
         for i in range(7):
             jac[i, j] = (f1[i] - f2[i]) / (2.0 * step)
 
