@@ -479,7 +479,7 @@ def _field_value(f: dataclasses.Field, tp, raw, key: str):
 
 
 #: The cases that passed every check: built by :func:`case_from_dict` (so by ``load_case`` and
-#: ``with_overrides``), by :func:`replace_value` from such a case, or checked by
+#: ``with_overrides``), by :func:`replace_values` from such a case, or checked by
 #: :func:`check_case` once.
 #: :func:`check_case` does not check them again (1 ms of a 14 ms sweep case). A case and
 #: everything in it are frozen and immutable, so a checked case stays valid; a changed copy
@@ -540,28 +540,88 @@ def _check_tree(obj, prefix: str) -> None:
             _field_value(f, tp, value, key)
 
 
-def replace_value(case: "Case", key: str, value) -> "Case":
-    """``case.with_overrides({key: value})`` for one plain dotted key (no ``[i]`` index),
-    with the same checks of that field and of the whole case, without rebuilding every
-    field: what a stability map or a sweep does for each of its thousands of cells. Other
-    keys go through :meth:`Case.with_overrides`."""
-    names = key.split(".")
-    objs = [case]
-    for name in names[:-1]:
-        objs.append(getattr(objs[-1], name, None))
-    leaf = objs[-1]
-    if "[" in key or not dataclasses.is_dataclass(leaf):
-        return case.with_overrides({key: value})
-    hints, fields = _fields_of(type(leaf))
-    f = fields.get(names[-1])
-    if f is None or dataclasses.is_dataclass(hints[f.name]):
-        return case.with_overrides({key: value})
-    new = dataclasses.replace(leaf, **{f.name: _field_value(f, hints[f.name], value, key)})
-    for obj, name in zip(reversed(objs[:-1]), reversed(names[:-1])):
-        new = dataclasses.replace(obj, **{name: new})
+class _Rebuild(Exception):
+    """A key :func:`replace_values` leaves to :meth:`Case.with_overrides`."""
+
+
+@dataclass(frozen=True)
+class _NewValue:
+    """A field's new raw value in :func:`replace_values`' tree (a dict there is a table
+    of further changes, so a value is wrapped)."""
+
+    raw: Any
+
+
+def _key_parts(key: str) -> list:
+    """``wind.gusts[0].magnitude_m_s`` as ``["wind", "gusts", 0, "magnitude_m_s"]``."""
+    parts = []
+    for part in key.split("."):
+        m = _INDEXED.match(part)
+        parts += [m.group(1), int(m.group(2))] if m else [part]
+    return parts
+
+
+def _replaced(obj, changes: dict, prefix: str):
+    """``obj`` (a case dataclass) with ``changes`` (field name: a :class:`_NewValue`, or a
+    dict of changes inside that field) applied, each new value checked as a case file's is."""
+    hints, fields = _fields_of(type(obj))
+    kwargs = {}
+    for name, change in changes.items():
+        f = fields.get(name)
+        if f is None:
+            raise _Rebuild  # an unknown key: with_overrides says so
+        key = f"{prefix}{name}"
+        tp, old = hints[name], getattr(obj, name)
+        if isinstance(change, _NewValue):  # a new value for the field itself
+            if dataclasses.is_dataclass(tp):
+                raise _Rebuild
+            kwargs[name] = _field_value(f, tp, change.raw, key)
+        elif dataclasses.is_dataclass(old):
+            kwargs[name] = _replaced(old, change, f"{key}.")
+        elif isinstance(old, tuple) and old and all(dataclasses.is_dataclass(v) for v in old) \
+                and all(isinstance(i, int) and 0 <= i < len(old) for i in change):
+            items = list(old)  # elements of a tuple of tables: wind.gusts[0]
+            for i, sub in change.items():
+                if not isinstance(sub, dict):
+                    raise _Rebuild
+                items[i] = _replaced(items[i], sub, f"{key}[{i}].")
+            kwargs[name] = tuple(items)
+        else:
+            raise _Rebuild
+    return dataclasses.replace(obj, **kwargs)
+
+
+def replace_values(case: "Case", overrides: dict[str, Any]) -> "Case":
+    """``case.with_overrides(overrides)`` with the same checks of each field set and of the
+    whole case, without rebuilding every other field: what a stability map or a sweep does
+    for each of its thousands of cells and cases (a tenth of the time, 0.1 against 0.7 ms
+    for a Monte Carlo case's ten keys). Keys are dotted, with indexes into tuples of tables
+    (``wind.gusts[0].magnitude_m_s``). Anything else (a whole table, an element of a tuple
+    of numbers, an unknown key, two keys where one holds the other) goes through
+    :meth:`Case.with_overrides` itself."""
+    tree: dict = {}
+    try:
+        for key, value in overrides.items():
+            *path, leaf = _key_parts(key)
+            node = tree
+            for part in path:
+                node = node.setdefault(part, {})
+                if not isinstance(node, dict):
+                    raise _Rebuild
+            if leaf in node:
+                raise _Rebuild
+            node[leaf] = _NewValue(value)
+        new = _replaced(case, tree, "")
+    except _Rebuild:
+        return case.with_overrides(overrides)
     _validate_case(new)
     # the other fields are the given case's: checked only if that case was
     return _checked(new) if _is_checked(case) else new
+
+
+def replace_value(case: "Case", key: str, value) -> "Case":
+    """:func:`replace_values` for one key."""
+    return replace_values(case, {key: value})
 
 
 def _validate_gusts(w: WindSpec) -> None:

@@ -7,6 +7,7 @@ import re
 import tomllib
 
 import pytest
+from conftest import REPO
 
 import chuteviz
 from chuteviz.case import Case, case_from_dict, case_to_dict, load_case, preset_names
@@ -191,8 +192,7 @@ def test_cubic_mass_scaling_follows_the_diameter():
 def test_replace_value_is_with_overrides_for_every_plain_key():
     """The stability map's fast path (one field replaced, that field and the whole case
     checked) gives the case with_overrides builds, for every number of the gust preset
-    (plain keys; an indexed key goes through with_overrides itself), and refuses what it
-    refuses, with the same message."""
+    and an indexed key into its gusts, and refuses what it refuses, with the same message."""
     import dataclasses
 
     from chuteviz.case import CaseError, replace_value
@@ -224,6 +224,36 @@ def test_replace_value_is_with_overrides_for_every_plain_key():
         with pytest.raises(CaseError) as slow:
             case.with_overrides({"payload.mass_kg": bad})
         assert str(fast.value) == str(slow.value)
+
+
+def test_replace_values_is_with_overrides_for_a_sweeps_keys_and_falls_back_for_the_rest():
+    """A sweep builds each case with replace_values: for the Monte Carlo's draws (plain and
+    indexed keys, ten at once) it gives the case with_overrides builds; a whole table, an
+    element of a tuple of numbers and conflicting keys go through with_overrides itself
+    (same result), and what with_overrides refuses it refuses with the same message."""
+    from chuteviz.case import _is_checked, replace_values
+    from chuteviz.studies.spec import load_sweep
+
+    spec = load_sweep(REPO / "examples" / "sweeps" / "monte-carlo.toml")
+    base = spec.base_case()
+    for task in spec.tasks()[:40]:
+        ov = {**task.overrides, "resonance.seed": task.seed, "name": f"mc-{task.index}",
+              "solver.output_rate_hz": 5.0}
+        fast = replace_values(base, ov)
+        assert fast == base.with_overrides(ov) and _is_checked(fast), task.index
+    for ov in ({"payload": {"mass_kg": 900.0}}, {"initial.velocity_m_s[2]": 55.0},
+               {"wind.gusts": [], "wind.gusts[0].magnitude_m_s": 2.0},
+               {"payload.mass_kg": 900.0, "canopy.diameter_m": 30.0},
+               {"payload.mass_kg": -1.0}, {"wind.gusts[3].magnitude_m_s": 1.0},
+               {"wind.gusts[0].magnitude_m_s": float("nan")}, {"payload.nope": 1.0},
+               {"name": 3}):
+        try:
+            want = base.with_overrides(ov)
+        except CaseError as e:
+            with pytest.raises(CaseError, match=re.escape(str(e))):
+                replace_values(base, ov)
+            continue
+        assert replace_values(base, ov) == want, ov
 
 
 def test_a_case_built_in_python_is_checked_like_a_case_file():

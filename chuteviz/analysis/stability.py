@@ -56,7 +56,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from chuteviz.analysis.metrics import BANDS
-from chuteviz.case import Case, CaseError, check_case, replace_value
+from chuteviz.case import Case, CaseError, check_case, replace_values
 from chuteviz.errors import ChutevizError
 from chuteviz.physics import aero, shedding
 from chuteviz.physics import dynamics as dyn
@@ -191,9 +191,12 @@ def refine_crossing(packed, alpha_t: float, v_guess_fn, altitude_m, sigma, tol: 
     negative or from neutral), refined by bisection to ``resolution_m`` with fresh
     linearisations; the top of the grid if it is positive there already; NaN if it never is.
     A real part under :data:`GROWTH_TOL_1_S` is neutral, not growing."""
+    s = np.asarray(sigma, dtype=float)
+    if not (s > GROWTH_TOL_1_S).any():
+        return float("nan")  # never growing (most map cells and sweep cases)
     h = np.asarray(altitude_m, dtype=float)
     order = np.argsort(-h)
-    h, s = h[order], np.asarray(sigma, dtype=float)[order]
+    h, s = h[order], s[order]
     if len(h) and s[0] > GROWTH_TOL_1_S:
         return float(h[0])
     # the first grid point growing after one that is not (a NaN is neither)
@@ -473,9 +476,7 @@ def _map_cell(args):
     """Least damping ratio at each altitude, crossing altitude and whether every altitude
     trimmed, of one map cell."""
     case, overrides, h, tol = args
-    c = case
-    for key, value in overrides.items():
-        c = replace_value(c, key, value)
+    c = replace_values(case, overrides)
     packed, _, alpha_t, _, _, jacs, _, _, _, ok = _linearise(c, h, 0, False)
     zeta, _, cross = _damping(c, packed, alpha_t, h, jacs, ok, tol, resolution_m=10.0)
     return zeta, cross, bool(ok.all())

@@ -34,6 +34,9 @@ from chuteviz.simulation.trajectory import OwnedColumns, SampleBlock, SolverStat
 #: outlasts it continues in a further block of half the first's size, joined once at the end.
 _CAPACITY_SLACK = 1.25
 _MIN_CAPACITY = 256
+#: Output below this [bytes] is not checked against the memory available (reading it was
+#: 0.1 ms of a 12 ms sweep case): a machine without 80 MiB free cannot run Python anyway.
+_ALWAYS_FITS_BYTES = 64 * 2**20
 _ALTITUDE = OUTPUT_NAMES.index("altitude_m")
 
 
@@ -306,10 +309,12 @@ def check_output_memory(case: Case, available_bytes: float | None = None, *,
     """Refuse, before integrating, a run whose output would not fit in memory: the samples
     kept (output rate, or ``retain_hz`` when a run is streamed, times the expected descent
     time, times the capacity slack) x columns x 8 bytes, against 80 % of the memory
-    available. Returns the estimate [bytes]."""
+    available (read only for more than 64 MiB of output). Returns the estimate [bytes]."""
     descent_s = expected_descent_s(case, packed) if descent_s is None else descent_s
     rate = case.solver.output_rate_hz / _retain_every(case, retain_hz)
     need = _CAPACITY_SLACK * descent_s * rate * len(OUTPUT_NAMES) * 8.0
+    if available_bytes is None and need <= _ALWAYS_FITS_BYTES:
+        return need
     avail = _available_memory_bytes() if available_bytes is None else available_bytes
     if avail is not None and need > 0.8 * avail:
         raise CaseError("solver.output_rate_hz",

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
+from chuteviz.case import replace_values
 from chuteviz.errors import ChutevizError, OutputExistsError
 from chuteviz.outputs import claim_folder
 from chuteviz.studies.case_metrics import MetricSettings, case_metrics
@@ -56,12 +57,12 @@ def run_case(job: Job) -> dict:
     try:
         own_rate = float(job.task.overrides.get("solver.output_rate_hz",
                                                 job.base.solver.output_rate_hz))
-        case = job.base.with_overrides({**job.task.overrides, "resonance.seed": job.task.seed,
-                                        "name": f"{job.sweep_name}-{job.task.index:05d}",
-                                        "solver.output_rate_hz": case_output_rate_hz(own_rate,
-                                                                                     job)})
+        case = replace_values(job.base, {
+            **job.task.overrides, "resonance.seed": job.task.seed,
+            "name": f"{job.sweep_name}-{job.task.index:05d}",
+            "solver.output_rate_hz": case_output_rate_hz(own_rate, job)})
         if case.wind.turbulence.enabled and "wind.turbulence.seed" not in job.task.overrides:
-            case = case.with_overrides({"wind.turbulence.seed": job.task.seed})
+            case = replace_values(case, {"wind.turbulence.seed": job.task.seed})
         traj = simulate(case)
         row["metrics"] = case_metrics(traj, job.settings)
         if traj.termination != "impact":
