@@ -372,6 +372,13 @@ class Case:
         """The case as TOML text that :func:`case_from_dict` reads back to an equal case."""
         return dumps_toml(case_to_dict(self))
 
+    def __reduce__(self):
+        # a checked case arrives checked in another process (a sweep worker gets its base
+        # case with every job: walking it again there was 1 ms a case); an unchecked one
+        # arrives unchecked
+        values = tuple(getattr(self, f.name) for f in dataclasses.fields(self))
+        return (_unpickled_case, (values, _is_checked(self)))
+
 
 # ------------------------------------------------------------------------------------------
 # building from plain data
@@ -479,8 +486,8 @@ def _field_value(f: dataclasses.Field, tp, raw, key: str):
 
 
 #: The cases that passed every check: built by :func:`case_from_dict` (so by ``load_case`` and
-#: ``with_overrides``), by :func:`replace_values` from such a case, or checked by
-#: :func:`check_case` once.
+#: ``with_overrides``), by :func:`replace_values` from such a case, unpickled from such a
+#: case (:meth:`Case.__reduce__`), or checked by :func:`check_case` once.
 #: :func:`check_case` does not check them again (1 ms of a 14 ms sweep case). A case and
 #: everything in it are frozen and immutable, so a checked case stays valid; a changed copy
 #: (``dataclasses.replace``) is a new object and is checked. Weak values keyed by ``id``:
@@ -495,6 +502,11 @@ def _checked(case: "Case") -> "Case":
 
 def _is_checked(case: "Case") -> bool:
     return _CHECKED.get(id(case)) is case
+
+
+def _unpickled_case(values: tuple, checked: bool) -> "Case":
+    case = Case(*values)
+    return _checked(case) if checked else case
 
 
 def check_case(case: "Case") -> None:
@@ -594,8 +606,8 @@ def _replaced(obj, changes: dict, prefix: str):
 def replace_values(case: "Case", overrides: dict[str, Any]) -> "Case":
     """``case.with_overrides(overrides)`` with the same checks of each field set and of the
     whole case, without rebuilding every other field: what a stability map or a sweep does
-    for each of its thousands of cells and cases (a tenth of the time, 0.1 against 0.7 ms
-    for a Monte Carlo case's ten keys). Keys are dotted, with indexes into tuples of tables
+    for each of its thousands of cells and cases (0.23 against 0.63 ms for a Monte Carlo
+    case's ten keys). Keys are dotted, with indexes into tuples of tables
     (``wind.gusts[0].magnitude_m_s``). Anything else (a whole table, an element of a tuple
     of numbers, an unknown key, two keys where one holds the other) goes through
     :meth:`Case.with_overrides` itself."""

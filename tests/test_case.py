@@ -279,9 +279,9 @@ def test_a_case_built_in_python_is_checked_like_a_case_file():
 
 def test_check_case_checks_each_case_object_once(monkeypatch):
     """A case that load_case or with_overrides built (or replace_value, from such a case),
-    or that check_case passed, is not walked again (frozen, so it cannot have changed; the
-    walk was 1 ms of a sweep case); a copy changed with dataclasses.replace is a new object
-    and is, and a bad one is refused every time it is given."""
+    or that check_case passed, or a pickled copy of one, is not walked again (frozen, so it
+    cannot have changed; the walk was 1 ms of a sweep case); a copy changed with
+    dataclasses.replace is a new object and is, and a bad one is refused every time."""
     import dataclasses
 
     from chuteviz import case as case_module
@@ -316,6 +316,16 @@ def test_check_case_checks_each_case_object_once(monkeypatch):
     with pytest.raises(CaseError, match="payload.mass_kg: must be > 0 kg"):
         check_case(still_bad)
     assert walked == [copy, bad, bad, still_bad]
+    # pickled (a sweep's job, to its worker process): a checked case arrives checked, a bad
+    # one unchecked, so it is still refused there
+    import pickle
+
+    sent, sent_bad = pickle.loads(pickle.dumps(base)), pickle.loads(pickle.dumps(bad))
+    assert sent == base and sent is not base
+    check_case(sent)
+    with pytest.raises(CaseError, match="payload.mass_kg: must be > 0 kg"):
+        check_case(sent_bad)
+    assert walked == [copy, bad, bad, still_bad, sent_bad]
 
 
 def test_a_case_based_on_a_preset_is_named_after_its_own_file(tmp_path):

@@ -34,8 +34,9 @@ from chuteviz.simulation.trajectory import OwnedColumns, SampleBlock, SolverStat
 #: outlasts it continues in a further block of half the first's size, joined once at the end.
 _CAPACITY_SLACK = 1.25
 _MIN_CAPACITY = 256
-#: Output below this [bytes] is not checked against the memory available (reading it was
-#: 0.1 ms of a 12 ms sweep case): a machine without 80 MiB free cannot run Python anyway.
+#: Output below this [bytes] is not checked against the memory available: the check is for
+#: runs of gigabytes (a 1000 Hz descent kept in memory is 1.6 GB), and reading
+#: /proc/meminfo was 0.1 ms of a 12 ms sweep case.
 _ALWAYS_FITS_BYTES = 64 * 2**20
 _ALTITUDE = OUTPUT_NAMES.index("altitude_m")
 
