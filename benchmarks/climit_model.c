@@ -26,11 +26,12 @@
 #define NAUX 20
 #define NOUT 54
 #define TILE 64
-/* KernelParams slots (chuteviz.physics.dynamics) */
+/* KernelParams slots (chuteviz.physics.dynamics); P_METRICS_ONLY (a sweep's metrics-only
+   runs, which skip some outputs) is always 0 here and not translated */
 enum { P_MP, P_MC, P_IP, P_IC, P_L, P_S, P_D0, P_APP, P_G, P_CDA, P_PUBLISHED, P_ELEV,
        P_ATM_H0, P_ATM_DH, P_AERO_DA, P_GUST_FA, P_ST, P_DP, P_SHED_C, P_SHED_AZ0,
        P_SHED_RATE, P_FN_MODEL, P_APP_HS, P_CD_IVB, P_IC_IVB, P_CT0, P_WIND_ROWS,
-       P_AOA_AT_CG, P_AERO_NM, P_AERO_DM, P_APP_RATE, P_IAPP, NP };
+       P_AOA_AT_CG, P_AERO_NM, P_AERO_DM, P_APP_RATE, P_IAPP, P_METRICS_ONLY, NP };
 /* AUX_NAMES slots */
 enum { A_H_CG, A_H_CANOPY, A_H_PAYLOAD, A_RHO, A_SOUND, A_MU, A_TEMP, A_AIRSPEED, A_ALPHA,
        A_QDYN, A_MACH, A_RE, A_MAPP, A_LP, A_LC, A_ITOT, A_WIND_E, A_WIND_N, A_WIND_U,

@@ -665,6 +665,36 @@ RATE_RELATIVE = 0.01  # max_alpha_*, max_tilt_*: 1 % of the 20 Hz value, plus 1e
 
 
 @pytest.mark.parametrize("equations", ["consistent", "as-published"])
+def test_a_metrics_only_run_gives_the_full_runs_columns_and_metrics_to_the_bit(equations):
+    """A sweep that saves no logs runs its cases metrics-only (simulate(...,
+    metrics_only=True)): the kernel leaves out the other columns. The columns it keeps are
+    the full run's, bit for bit, and so are the metrics, for Monte Carlo draws (gusts,
+    dispersed mass and canopy) and for the margin's other two f_n models."""
+    import dataclasses
+
+    from chuteviz.physics.outputs import METRIC_OUTPUTS
+
+    spec = load_sweep(REPO / "examples" / "sweeps" / "monte-carlo.toml",
+                      [f"equations={equations}"])
+    base = spec.base_case()
+    cases = [base.with_overrides({**t.overrides, "solver.output_rate_hz": 5.0})
+             for t in list(spec.tasks())[:3]]
+    cases += [cases[0].with_overrides({"resonance.natural_frequency": fn})
+              for fn in ("5dof", "linear")]
+    for case in cases:
+        full, lean = chuteviz.simulate(case), chuteviz.simulate(case, metrics_only=True)
+        assert lean.names == METRIC_OUTPUTS and set(METRIC_OUTPUTS) < set(full.names)
+        for name in METRIC_OUTPUTS:
+            assert lean[name].tobytes() == full[name].tobytes(), (case.name, name)
+        assert json.dumps(case_metrics(lean, spec.metrics)) == \
+            json.dumps(case_metrics(full, spec.metrics))
+        assert dataclasses.replace(lean.solver, wall_time_s=0.0, compile_time_s=0.0) == \
+            dataclasses.replace(full.solver, wall_time_s=0.0, compile_time_s=0.0)
+    with pytest.raises(ValueError, match="no sinks and no retain_hz"):
+        chuteviz.simulate(cases[0], metrics_only=True, retain_hz=1.0)
+
+
+@pytest.mark.parametrize("equations", ["consistent", "as-published"])
 def test_sweep_metrics_at_the_metrics_rate_match_the_full_rate_within_tolerance(equations):
     """The first 12 Monte Carlo cases (examples/sweeps/monte-carlo.toml) run as a sweep runs
     them (5 Hz) and at 20 Hz: every metric within RATE_TOLERANCE, the words identical."""

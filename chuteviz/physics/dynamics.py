@@ -28,7 +28,7 @@ import numpy as np
 from chuteviz import _aot
 from chuteviz.physics import mass as _mass
 from chuteviz.physics import shedding as _res
-from chuteviz.physics.outputs import AUX_NAMES, OUTPUT_NAMES
+from chuteviz.physics.outputs import AUX_NAMES, METRIC_OUTPUTS, OUTPUT_NAMES
 
 _R1, _R2 = _aot.Arr(np.float64, 1), _aot.Arr(np.float64, 2)
 _W1, _W2 = _aot.Arr(np.float64, 1, written=True), _aot.Arr(np.float64, 2, written=True)
@@ -98,6 +98,7 @@ class KernelParams(NamedTuple):
     aero_mach_step: float                    # their uniform Mach step, from Mach 0
     apparent_mass_rate: float                # 1: the momentum-rate force -dm_app/dt v_c
     apparent_inertia_per_density_m5: float   # canopy apparent moment of inertia / rho
+    metrics_only: float                      # 1: output only outputs.METRIC_OUTPUTS
 
 
 _slot = KernelParams._fields.index
@@ -121,6 +122,7 @@ P_WIND_ROWS = _slot("wind_rows")
 P_AOA_AT_CG = _slot("aoa_at_cg")
 P_AERO_NM, P_AERO_DM = _slot("aero_mach_rows"), _slot("aero_mach_step")
 P_APP_RATE, P_IAPP = _slot("apparent_mass_rate"), _slot("apparent_inertia_per_density_m5")
+P_METRICS_ONLY = _slot("metrics_only")
 NP = len(KernelParams._fields)
 
 # derived quantities written by the right-hand side (outputs.AUX_NAMES order) -------------
@@ -643,6 +645,8 @@ O_FPVS, O_MARGIN, O_ST = _out("pvs_frequency_hz"), _out("frequency_margin_pct"),
     _out("strouhal")
 #: The two runs of output slots _emit copies as blocks (tests/test_dynamics.py checks them).
 STATE_OUTPUTS = ("u_m_s", "v_m_s", "w_m_s", "yaw_rate_rad_s", "pitch_rate_rad_s")
+#: The output slots of a metrics-only run (``p[P_METRICS_ONLY] = 1``), the only ones flushed.
+_METRIC_SLOTS = np.array([OUTPUT_NAMES.index(name) for name in METRIC_OUTPUTS], dtype=np.uint64)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -681,9 +685,11 @@ def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
     o[O_VEL_U] = -vd
     o[O_DESCENT] = vd
     o[O_RSS] = np.sqrt(pp * pp + qq * qq)
-    o[O_PITCH] = np.arcsin(min(1.0, max(-1.0, -r20)))   # theta (3-2-1 sequence)
-    o[O_YAW] = np.arctan2(r21, r22)                      # phi
-    o[O_HEADING] = np.arctan2(r10, r00)                  # psi
+    lean = p[P_METRICS_ONLY] != 0.0  # a metrics-only run: not among its outputs
+    if not lean:
+        o[O_PITCH] = np.arcsin(min(1.0, max(-1.0, -r20)))   # theta (3-2-1 sequence)
+        o[O_YAW] = np.arctan2(r21, r22)                      # phi
+        o[O_HEADING] = np.arctan2(r10, r00)                  # psi
     # tilt of the axis from the vertical, cos(tilt) = r22 = (w^2 + z^2) - (x^2 + y^2) and
     # sin(tilt) = 2 sqrt(x^2 + y^2) sqrt(w^2 + z^2): the half angle's atan2 keeps full
     # relative precision at small tilts (an arccos of r22 rounds below ~1e-8 rad to 0)
@@ -700,11 +706,15 @@ def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
     # resonance: f_n by the seed's IV.B chain and by the 5-DOF model's own mass properties,
     # both at the canopy's density and airspeed; f_PVS; the margin on the chosen f_n
     rho, vc, g = aux[A_RHO], aux[A_AIRSPEED], p[P_G]
-    fn_ivb = _natural_frequency(rho, vc, p[P_MP], p[P_IP], p[P_CDA], p[P_MC], p[P_IC_IVB],
-                                p[P_CD_IVB] * p[P_S], p[P_APP_HS], p[P_L], g)
-    fn_5dof = _natural_frequency(rho, vc, p[P_MP], p[P_IP], p[P_CDA], p[P_MC], p[P_IC],
-                                 p[P_CT0] * p[P_S], p[P_APP], p[P_L], g)
-    fn = fn_5dof if p[P_FN_MODEL] != 0.0 else fn_ivb
+    five = p[P_FN_MODEL] != 0.0
+    fn_ivb = fn_5dof = np.nan  # a metrics-only run computes only the one the margin uses
+    if not (lean and five):
+        fn_ivb = _natural_frequency(rho, vc, p[P_MP], p[P_IP], p[P_CDA], p[P_MC], p[P_IC_IVB],
+                                    p[P_CD_IVB] * p[P_S], p[P_APP_HS], p[P_L], g)
+    if five or not lean:
+        fn_5dof = _natural_frequency(rho, vc, p[P_MP], p[P_IP], p[P_CDA], p[P_MC], p[P_IC],
+                                     p[P_CT0] * p[P_S], p[P_APP], p[P_L], g)
+    fn = fn_5dof if five else fn_ivb
     fpvs = p[P_ST] * vc / p[P_DP]
     o[O_FN_IVB] = fn_ivb
     o[O_FN_5DOF] = fn_5dof
@@ -718,11 +728,18 @@ _TILE = 64
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _flush(tile, n, out, col):
+def _flush(tile, n, out, col, lean):
     """Copy ``n`` row-major samples from ``tile`` to ``out[:, col:col + n]`` (blocked
-    transpose: column-major stores one sample at a time cost ~6x more)."""
+    transpose: column-major stores one sample at a time cost ~6x more); with ``lean`` only
+    the rows of a metrics-only run (the others are not written)."""
     # unsigned indexes: numba then emits no negative-index wraparound per element
     c0 = np.uint64(col)
+    if lean:
+        for jj in range(np.uint64(_METRIC_SLOTS.shape[0])):
+            j = _METRIC_SLOTS[jj]
+            for i in range(np.uint64(n)):
+                out[j, c0 + i] = tile[i, j]
+        return
     for j in range(np.uint64(tile.shape[1])):
         for i in range(np.uint64(n)):
             out[j, c0 + i] = tile[i, j]
@@ -915,6 +932,7 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
     scratch = vec[3]
     aux = vec[4]
     status = S_SEGMENT_DONE
+    lean = p[P_METRICS_ONLY] != 0.0  # a metrics-only run: flush only its rows
 
     if fresh:
         rhs(t, y, p, atm, aero, wind, gusts, gust_t0, f0, aux)
@@ -930,7 +948,7 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
             tn += 1
             k_out += 1
             if tn == _TILE:
-                _flush(tile, tn, out, out0 + rows)
+                _flush(tile, tn, out, out0 + rows, lean)
                 rows += tn
                 tn = 0
 
@@ -996,7 +1014,7 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
             tn += 1
             k_out += 1
             if tn == _TILE:
-                _flush(tile, tn, out, out0 + rows)
+                _flush(tile, tn, out, out0 + rows, lean)
                 rows += tn
                 tn = 0
 
@@ -1028,7 +1046,7 @@ def integrate(y, f0, fresh, t, h, t_end, k_out, dt_out, out, out0, rtol, atol, m
         else:
             h *= min(_MAX_FACTOR, _SAFETY * enorm ** -0.2)
 
-    _flush(tile, tn, out, out0 + rows)
+    _flush(tile, tn, out, out0 + rows, lean)
     rows += tn
     return t, h, k_out, rows, status
 

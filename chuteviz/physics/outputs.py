@@ -29,3 +29,16 @@ OUTPUT_NAMES = (
     "natural_frequency_ivb_hz", "natural_frequency_5dof_hz", "natural_frequency_hz",
     "pvs_frequency_hz", "frequency_margin_pct", "strouhal",
 )
+
+#: The columns a metrics-only run computes and keeps (``simulate(..., metrics_only=True)``, what
+#: a sweep runs when it saves no logs): those :func:`chuteviz.studies.case_metrics.case_metrics`
+#: reads, and those the linear f_n of the margin is filled from. The kernel leaves the others
+#: out (the Euler angles' trigonometry, the f_n the margin does not use, and the copying of
+#: 36 columns: 0.9 of 8.4 ms a Monte Carlo case); tests/test_sweeps.py checks that the
+#: metrics are the same to the bit.
+METRIC_OUTPUTS = (
+    "time_s", "altitude_m", "airspeed_m_s", "total_angle_of_attack_rad", "dynamic_pressure_pa",
+    "payload_to_cg_m", "canopy_to_cg_m", "canopy_east_m", "canopy_north_m", "payload_east_m",
+    "payload_north_m", "rss_rate_rad_s", "tilt_rad", "cg_fraction", "payload_speed_m_s",
+    "natural_frequency_hz", "pvs_frequency_hz", "frequency_margin_pct",
+)

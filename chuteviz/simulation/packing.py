@@ -377,7 +377,8 @@ def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float
         aero_mach_step=table.mach_step,
         apparent_mass_rate=1.0 if c.apparent_mass_rate else 0.0,
         apparent_inertia_per_density_m5=c.apparent_inertia_coefficient
-        * (0.5 * ins.projected_diameter_m) ** 5)
+        * (0.5 * ins.projected_diameter_m) ** 5,
+        metrics_only=0.0)  # simulate(..., metrics_only=True) sets it on its own copy
 
 
 def trim_candidates(case: Case) -> list[tuple[float, bool]]:

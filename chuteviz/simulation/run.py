@@ -9,6 +9,7 @@ sinks.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any, Callable, Mapping, Protocol, Sequence
 
@@ -19,7 +20,7 @@ from chuteviz.case import Case, CaseError, check_case
 from chuteviz.errors import AtmosphereRangeError, IntegrationError
 from chuteviz.physics import dynamics as dyn
 from chuteviz.physics import shedding
-from chuteviz.physics.outputs import OUTPUT_NAMES
+from chuteviz.physics.outputs import METRIC_OUTPUTS, OUTPUT_NAMES
 from chuteviz.simulation.packing import (
     TURBULENCE_PATH_FACTOR,
     PackedCase,
@@ -39,6 +40,7 @@ _MIN_CAPACITY = 256
 #: /proc/meminfo was 0.1 ms of a 12 ms sweep case.
 _ALWAYS_FITS_BYTES = 64 * 2**20
 _ALTITUDE = OUTPUT_NAMES.index("altitude_m")
+_SLOT = {name: i for i, name in enumerate(OUTPUT_NAMES)}
 
 
 class Sink(Protocol):
@@ -159,7 +161,11 @@ class _Integration:
 
 
 class _KeepAll:
-    """A run that keeps every sample: the output array grows in blocks."""
+    """A run that keeps every sample: the output array grows in blocks. ``names``: the
+    columns it returns (all, or a metrics-only run's)."""
+
+    def __init__(self, names: Sequence[str] = OUTPUT_NAMES):
+        self.names = names
 
     def after_segment(self, run: "_Integration", status: int, final: bool, last):
         if status == dyn.S_BUFFER_FULL:
@@ -173,7 +179,7 @@ class _KeepAll:
         return bool(run.n_done + run.n_out)
 
     def trajectory(self, run, last, case, termination, stats, info) -> Trajectory:
-        return _trajectory(run.columns(), case, termination, stats, info)
+        return _trajectory(run.columns(), case, termination, stats, info, names=self.names)
 
 
 class _Retained:
@@ -226,11 +232,13 @@ class _Retained:
 
 
 def _trajectory(array: np.ndarray, case: Case, termination: str, solver: SolverStats | None,
-                info: Mapping[str, Any], metadata: Mapping[str, Any] | None = None) -> Trajectory:
-    """A trajectory whose columns are read-only views of ``array``: nothing is copied."""
+                info: Mapping[str, Any], metadata: Mapping[str, Any] | None = None,
+                names: Sequence[str] = OUTPUT_NAMES) -> Trajectory:
+    """A trajectory of the columns ``names`` (all, or a metrics-only run's), read-only views
+    of ``array``: nothing is copied."""
     cols = {}
-    for i, name in enumerate(OUTPUT_NAMES):
-        v = array[i]
+    for name in names:
+        v = array[_SLOT[name]]
         v.flags.writeable = False
         cols[name] = v
     return Trajectory(OwnedColumns(cols), case, case.equations, termination, solver,
@@ -351,7 +359,8 @@ def _hand_out(run: _Integration, n: int, sinks: Sequence[Sink],
 
 def simulate(case: Case, sinks: Sequence[Sink] = (), *,
              progress: Callable[[float, float], None] | None = None,
-             segment_s: float | None = None, retain_hz: float | None = None) -> Trajectory:
+             segment_s: float | None = None, retain_hz: float | None = None,
+             metrics_only: bool = False) -> Trajectory:
     """Integrate a case from release to ground impact.
 
     Parameters
@@ -371,6 +380,11 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
         array is then reused from segment to segment, so memory stays bounded whatever the
         output rate and the run's length. The samples kept are those a run at that rate
         would give: the steps do not depend on the output rate. Default: keep all.
+    metrics_only : bool, optional
+        Compute and return only the columns of
+        :data:`chuteviz.physics.outputs.METRIC_OUTPUTS`, the same numbers to the bit: what a
+        sweep that saves no logs runs for its metrics (about 10 % faster). Not with sinks
+        or ``retain_hz``.
 
     Returns
     -------
@@ -387,6 +401,13 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
     """
     check_case(case)
     packed = pack(case)
+    if metrics_only:
+        if sinks or retain_hz is not None:
+            raise ValueError("simulate: metrics_only computes only the metrics' columns; "
+                             "give no sinks and no retain_hz with it")
+        params = packed.params.copy()
+        params[dyn.P_METRICS_ONLY] = 1.0
+        packed = dataclasses.replace(packed, params=params)
     s = case.solver
     every = _retain_every(case, retain_hz)
     descent_s = expected_descent_s(case, packed)
@@ -397,7 +418,8 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
     seg = segment_s if segment_s is not None else (
         1.0 if sinks or every > 1 else s.max_time_s)
     info = _run_info(case, packed)
-    keep = _Retained(every) if every > 1 else _KeepAll()
+    keep = _Retained(every) if every > 1 else _KeepAll(METRIC_OUTPUTS if metrics_only
+                                                        else OUTPUT_NAMES)
     # samples: one segment's (reused) or the whole descent's, plus what one step may write
     span_s = seg if every > 1 else min(_CAPACITY_SLACK * descent_s, s.max_time_s)
     room = s.max_step_s * s.output_rate_hz + 3 + 64
