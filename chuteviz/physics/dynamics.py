@@ -652,6 +652,8 @@ _METRIC_SLOTS = np.array([OUTPUT_NAMES.index(name) for name in METRIC_OUTPUTS], 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _emit(t, y, p, atm, aero, wind, gusts, gust_t0, o, ys, scratch_dy, aux):
     """Write one output sample into the row ``o`` (``OUTPUT_NAMES`` order, by ``O_*`` slot).
+    A metrics-only run (``p[P_METRICS_ONLY] = 1``) leaves out the Euler angles and the f_n
+    the margin does not use; :func:`_flush` does not copy those slots.
 
     ``ys``, ``scratch_dy`` and ``aux`` are work arrays; nothing is allocated.
     """

@@ -33,9 +33,10 @@ OUTPUT_NAMES = (
 #: The columns a metrics-only run computes and keeps (``simulate(..., metrics_only=True)``, what
 #: a sweep runs when it saves no logs): those :func:`chuteviz.studies.case_metrics.case_metrics`
 #: reads, and those the linear f_n of the margin is filled from. The kernel leaves the others
-#: out (the Euler angles' trigonometry, the f_n the margin does not use, and the copying of
-#: 36 columns: 0.9 of 8.4 ms a Monte Carlo case); tests/test_sweeps.py checks that the
-#: metrics are the same to the bit.
+#: out (the Euler angles' trigonometry, the f_n the margin does not use, and copying the other
+#: 36 columns out of its tile): 11 % of a Monte Carlo case's kernel time, measured in one
+#: process, interleaved. tests/test_sweeps.py checks that the columns kept and the metrics
+#: are the full run's to the bit.
 METRIC_OUTPUTS = (
     "time_s", "altitude_m", "airspeed_m_s", "total_angle_of_attack_rad", "dynamic_pressure_pa",
     "payload_to_cg_m", "canopy_to_cg_m", "canopy_east_m", "canopy_north_m", "payload_east_m",
