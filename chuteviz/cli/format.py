@@ -51,7 +51,7 @@ def compile_kernels(linear_model: bool = False) -> None:
     from chuteviz.simulation import ensure_compiled
 
     first = dynamics._COMPILED is None
-    with notice_if_slow("compiling the integrator with numba (first run only, about 45 s; "
+    with notice_if_slow("compiling the integrator with numba (first run only, 1-2 min; "
                         "later runs load it from the cache) ..."):
         ensure_compiled()
         if _aot.enabled() and (first or "chuteviz.telemetry._wire" in sys.modules):
@@ -69,7 +69,7 @@ def compile_linear_model() -> None:
 
     if not _aot.enabled():
         return
-    with notice_if_slow("compiling the linear model with numba (first run only, about a minute; "
+    with notice_if_slow("compiling the linear model with numba (first run only, 1-2 min; "
                         "later runs load it) ..."):
         from chuteviz.physics import linear
 
