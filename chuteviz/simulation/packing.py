@@ -346,8 +346,10 @@ def _gust_table(case: Case) -> np.ndarray:
 
 
 def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float,
-                  table: aero.CanopyAero, wind_rows: int = 0) -> dyn.KernelParams:
-    """The kernel's parameter record of a case, for its sampled atmosphere and aero table."""
+                  table: aero.CanopyAero, wind_rows: int = 0,
+                  metrics_only: bool = False) -> dyn.KernelParams:
+    """The kernel's parameter record of a case, for its sampled atmosphere and aero table
+    (``metrics_only``: for a run that outputs only ``outputs.METRIC_OUTPUTS``)."""
     c, pl, r = case.canopy, case.payload, case.resonance
     ins = resonance_inputs(case)
     az0, rate = shedding_direction(case)
@@ -378,7 +380,7 @@ def kernel_params(case: Case, atmosphere_base_m: float, atmosphere_step_m: float
         apparent_mass_rate=1.0 if c.apparent_mass_rate else 0.0,
         apparent_inertia_per_density_m5=c.apparent_inertia_coefficient
         * (0.5 * ins.projected_diameter_m) ** 5,
-        metrics_only=0.0)  # simulate(..., metrics_only=True) sets it on its own copy
+        metrics_only=1.0 if metrics_only else 0.0)
 
 
 def trim_candidates(case: Case) -> list[tuple[float, bool]]:
@@ -431,8 +433,9 @@ def _aero_grid(spec: str, mtime: float) -> np.ndarray:
     return np.ascontiguousarray(np.column_stack([table.grid_c_t, table.grid_c_n]))
 
 
-def pack(case: Case) -> PackedCase:
-    """Check a case against its models and pack it for the integrator.
+def pack(case: Case, metrics_only: bool = False) -> PackedCase:
+    """Check a case against its models and pack it for the integrator (``metrics_only``: for
+    ``simulate(..., metrics_only=True)``).
 
     Raises
     ------
@@ -446,6 +449,7 @@ def pack(case: Case) -> PackedCase:
     table = aero_for(case)
     wind, wind_rows = _wind_table(case, model)
     gusts = _gust_table(case)
-    params = np.array(kernel_params(case, h0, dh, table, wind_rows), dtype=float)
+    params = np.array(kernel_params(case, h0, dh, table, wind_rows, metrics_only),
+                      dtype=float)
     aero_grid = _aero_grid(case.canopy.aero, _mtime(case.canopy.aero))
     return PackedCase(case, params, atm_table, aero_grid, wind, gusts, model.name, table.name)

@@ -9,7 +9,6 @@ sinks.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from typing import Any, Callable, Mapping, Protocol, Sequence
 
@@ -39,8 +38,8 @@ _MIN_CAPACITY = 256
 #: runs of gigabytes (a 1000 Hz descent kept in memory is 1.6 GB), and reading
 #: /proc/meminfo was 0.1 ms of a 12 ms sweep case.
 _ALWAYS_FITS_BYTES = 64 * 2**20
-_ALTITUDE = OUTPUT_NAMES.index("altitude_m")
 _SLOT = {name: i for i, name in enumerate(OUTPUT_NAMES)}
+_ALTITUDE = _SLOT["altitude_m"]
 
 
 class Sink(Protocol):
@@ -400,14 +399,10 @@ def simulate(case: Case, sinks: Sequence[Sink] = (), *,
         case built in Python is checked as a case file is (:func:`chuteviz.case.check_case`).
     """
     check_case(case)
-    packed = pack(case)
-    if metrics_only:
-        if sinks or retain_hz is not None:
-            raise ValueError("simulate: metrics_only computes only the metrics' columns; "
-                             "give no sinks and no retain_hz with it")
-        params = packed.params.copy()
-        params[dyn.P_METRICS_ONLY] = 1.0
-        packed = dataclasses.replace(packed, params=params)
+    if metrics_only and (sinks or retain_hz is not None):
+        raise ValueError("simulate: metrics_only computes only the metrics' columns; "
+                         "give no sinks and no retain_hz with it")
+    packed = pack(case, metrics_only)
     s = case.solver
     every = _retain_every(case, retain_hz)
     descent_s = expected_descent_s(case, packed)
