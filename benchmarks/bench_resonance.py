@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 
-import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
+import _bench_env  # noqa: F401 - before numpy: the environment its processes run in
 import numpy as np
 
 import chuteviz

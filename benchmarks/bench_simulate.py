@@ -31,7 +31,7 @@ import math
 import statistics
 import time
 
-import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
+import _bench_env  # noqa: F401 - before numpy: the environment its processes run in
 import numpy as np
 from scipy.integrate import solve_ivp
 

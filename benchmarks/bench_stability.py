@@ -24,7 +24,7 @@ import tempfile
 import time
 
 import _baseline
-import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
+import _bench_env  # noqa: F401 - before numpy: the environment its processes run in
 import numpy as np
 
 from chuteviz.analysis import stability as st

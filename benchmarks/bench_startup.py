@@ -2,8 +2,9 @@
 
     python benchmarks/bench_startup.py [--repeat N]
 
-Whole-process wall times (warm caches: numba's kernels compiled once before), medians of
-``--repeat`` paired rounds. Each round runs, back to back:
+Whole-process wall times (warm caches: numba's kernels compiled and Python's bytecode
+cached once before, ``_bench_env.py``), medians of ``--repeat`` paired rounds.
+Each round runs, back to back:
 
 * ``python -c pass``: the interpreter and its site packages;
 * the numba floor: a process that imports numba and calls one cached ``@njit`` function
@@ -34,6 +35,7 @@ import time
 from pathlib import Path
 
 import _baseline
+import _bench_env
 
 NUMBA_FLOOR = """
 from numba import njit
@@ -118,6 +120,9 @@ def main() -> int:
         good, text = _baseline.verdict("simulate", _baseline.speedup(rows[old], rows[k]))
         ok &= good
         print(f"{k} against the issue-15 tree in the same rounds ({m[old]:.2f} s): {text}")
+    if _bench_env.BYTECODE_CACHE_WAS_OFF:
+        print("PYTHONDONTWRITEBYTECODE was set here; the benchmark's processes ran without it, "
+              "so that their bytecode was cached (as on a default Python)")
     print(f"medians of {args.repeat} paired rounds")
     return 0 if ok else 1
 

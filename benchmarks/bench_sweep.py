@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 
 import _baseline
-import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
+import _bench_env  # noqa: F401 - before numpy: the environment its processes run in
 
 from chuteviz.case import load_case
 from chuteviz.simulation import simulate

@@ -21,7 +21,7 @@ import time
 import uuid
 from pathlib import Path
 
-import _numpy_env  # noqa: F401 - before numpy: it sets numpy's huge-page switch
+import _bench_env  # noqa: F401 - before numpy: the environment its processes run in
 import numpy as np
 import rerun as rr
 
