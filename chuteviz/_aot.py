@@ -331,6 +331,75 @@ def build_missing(module) -> Path | None:
     return build(module.AOT, module)
 
 
+# building in child processes --------------------------------------------------------------
+
+#: Every kernel module, grouped for :func:`build_in_children`: each group is built in turn by
+#: one child process. The linear model alone takes longest (about 2 min here; it compiles the
+#: integrator's right-hand side into its Jacobian), so it has a group of its own, beside the
+#: integrator and the codec (about 1 min together).
+KERNEL_GROUPS = (("chuteviz.physics.linear",),
+                 ("chuteviz.physics.dynamics", "chuteviz.telemetry._wire"))
+
+_CHILD = ("import sys; from chuteviz._aot import _build_child; "
+          "sys.exit(_build_child(sys.argv[1:]))")
+
+
+def _build_child(names) -> int:
+    """In a child process: import each kernel module (on numba's JIT where its compiled
+    module is missing) and :func:`build` what is missing. Exit status 0 when every module
+    is built."""
+    import importlib
+
+    ok = True
+    for name in names:
+        module = importlib.import_module(name)
+        ok &= module._COMPILED is not None or build(module.AOT, module) is not None
+    return 0 if ok else 1
+
+
+def build_in_children(groups=KERNEL_GROUPS, workers: int | None = None) -> bool:
+    """Build the missing ahead-of-time modules of the kernel modules in ``groups`` (names),
+    each group in a child process of its own, ``workers`` of them at once (default: the
+    CPUs this process may use, at most one per group; with one, a single child builds them
+    all in turn). True when every module is built.
+
+    The children start from nothing, so the modules they build are numba's code for the
+    current sources, as :func:`build` in this process would make (it is the same function).
+    Nothing is printed (a child's output is discarded); a failed build leaves its marker, as
+    in-process. Ctrl-C stops the children too."""
+    import subprocess
+    import time
+
+    if not enabled():
+        return False
+    if workers is None:
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+            else (os.cpu_count() or 1)
+    if workers <= 1:
+        groups = (tuple(n for g in groups for n in g),)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(_PACKAGE.parent),
+                                         *filter(None, [env.get("PYTHONPATH")])])
+    pending, running, ok = list(groups), [], True
+    try:
+        while pending or running:
+            while pending and len(running) < max(1, workers):
+                running.append(subprocess.Popen(
+                    [sys.executable, "-c", _CHILD, *pending.pop(0)], env=env,
+                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL))
+            while all(c.poll() is None for c in running):
+                time.sleep(0.05)
+            done = [c for c in running if c.returncode is not None]
+            ok &= all(c.returncode == 0 for c in done)
+            running = [c for c in running if c.returncode is None]
+    finally:
+        for c in running:  # interrupted: no child left building behind us
+            c.kill()
+            c.wait()
+    return ok
+
+
 #: The kernel modules that have a JIT twin, importable by name as ``<module>_jit``: numba's
 #: cache records the module of every function compiled into a cached one, and imports it by
 #: that name when it loads the cache, in whatever process (one on the JIT, too).

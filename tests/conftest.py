@@ -35,6 +35,21 @@ def four_significant_digits(ref: float) -> float:
     return 0.5 * 10.0 ** (np.floor(np.log10(abs(ref))) - 3)
 
 
+def pytest_configure(config):
+    """Build the ahead-of-time kernel modules before any test imports the kernels, as a
+    ``chuteviz`` command's first run does (``chuteviz._aot.build_in_children``: two child
+    processes at once). On a fresh clone (CI) the suite then runs on them from its first
+    test, as it does on every later run, instead of compiling numba's JIT in this process
+    and then building the modules one by one. When they are built already, the children
+    find them and exit (about 0.5 s)."""
+    from chuteviz import _aot
+    from chuteviz.cli.format import notice_if_slow
+
+    with notice_if_slow("conftest: compiling chuteviz's kernels with numba (a fresh clone "
+                        "only, about 2 min) ..."):
+        _aot.build_in_children()
+
+
 def pytest_collection_modifyitems(config, items):
     """Viewer and CLI tests start processes or render, so they count as slow too:
     ``python -m pytest -m "not slow"`` is the fast, in-process physics tier."""

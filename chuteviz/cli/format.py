@@ -39,6 +39,44 @@ def notice_if_slow(message: str, after_s: float = 1.0):
         thread.join()   # no thread left behind (the worker pools fork only a single thread)
 
 
+#: Set in the environment of a command restarted by :func:`build_on_first_run`, so that it
+#: never restarts twice (were a module built but not loadable, it runs on the JIT instead).
+_RESTARTED = "CHUTEVIZ_RESTARTED_AFTER_BUILD"
+
+
+def build_on_first_run() -> None:
+    """The first run of a ``chuteviz`` command that needs the kernels, for these sources (no
+    compiled integrator yet): build every ahead-of-time module in child processes, two at a
+    time on two CPUs (``chuteviz._aot.build_in_children``), then run the same command line
+    again in this process's place (``os.execv``), which loads them.
+
+    Before, a first run compiled the integrator with numba's JIT, ran on it, and then built
+    the modules one after another: the integrator's again (with pycc), the codec's and the
+    linear model's, and the codec on the JIT too when it wrote a log. It is called before
+    the command does anything, so the restarted command starts from the beginning with
+    nothing done twice. Nothing happens where the modules cannot be built (no C compiler),
+    with ``CHUTEVIZ_AOT=0``, or off POSIX: the command then runs on the JIT as before."""
+    import os
+
+    from chuteviz import _aot
+
+    restarted = os.environ.pop(_RESTARTED, None)
+    if restarted or not _aot.enabled() or os.name != "posix":
+        return
+    from chuteviz.physics import dynamics
+
+    if dynamics._COMPILED is not None or _aot.failure_marker(dynamics.AOT).exists():
+        return
+    with notice_if_slow("compiling chuteviz's kernels with numba (first run only, about 2 "
+                        "min; later runs load them) ..."):
+        built = _aot.build_in_children()
+    if not (built or _aot.module_path(dynamics.AOT).is_file()):
+        return  # not buildable here: the command runs on the JIT, as it always could
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.execve(sys.executable, sys.orig_argv, {**os.environ, _RESTARTED: "1"})
+
+
 def compile_kernels(linear_model: bool = False) -> None:
     """Compile (or load from numba's cache) the integrator, saying so when it is slow. On
     numba's JIT this also builds the ahead-of-time modules (chuteviz._aot): the

@@ -17,6 +17,7 @@ from chuteviz.case import EQUATION_FORMS, STROUHAL_MAX, load_case, preset_names
 from chuteviz.cli.format import (
     ProgressPrinter,
     RunProgress,
+    build_on_first_run,
     compile_kernels,
     compile_linear_model,
     format_summary,
@@ -456,7 +457,7 @@ def _add_simulate(sub) -> None:
     p.add_argument("--connect", metavar="URL",
                    help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
     _bind_option(p)
-    p.set_defaults(func=cmd_simulate)
+    p.set_defaults(func=cmd_simulate, kernels=True)
 
 
 def _add_view(sub) -> None:
@@ -489,7 +490,7 @@ def _add_demo(sub) -> None:
                    help="write .rrd files and PNGs even if a display is available")
     p.add_argument("--force", action="store_true",
                    help="replace the recordings of an earlier demo")
-    p.set_defaults(func=cmd_demo)
+    p.set_defaults(func=cmd_demo, kernels=True)
 
 
 def _add_resonance(sub) -> None:
@@ -503,7 +504,7 @@ def _add_resonance(sub) -> None:
                    help="|margin| threshold in percent (repeatable; default 20 and 30)")
     _case_options(p)
     p.add_argument("--force", action="store_true", help="overwrite an existing report")
-    p.set_defaults(func=cmd_resonance)
+    p.set_defaults(func=cmd_resonance, kernels=True)
 
 
 def _add_sweep(sub) -> None:
@@ -522,7 +523,7 @@ def _add_sweep(sub) -> None:
                    help="override a case key on every case, e.g. --set equations=as-published")
     p.add_argument("--force", action="store_true",
                    help="start afresh if DIR holds the results of a different sweep file")
-    p.set_defaults(func=cmd_sweep)
+    p.set_defaults(func=cmd_sweep, kernels=True)
 
 
 def _add_stability(sub) -> None:
@@ -543,7 +544,7 @@ def _add_stability(sub) -> None:
                    help="processes for --map (default: every CPU this process may use)")
     _case_options(p)
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
-    p.set_defaults(func=cmd_stability)
+    p.set_defaults(func=cmd_stability, kernels=True)
 
 
 def _add_info(sub) -> None:
@@ -592,6 +593,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        if argv is None and getattr(args, "kernels", False):  # the command line itself
+            build_on_first_run()
         return args.func(args)
     except OutputExistsError as e:
         print(f"chuteviz: error: {e}; pass --force to {e.force_action}", file=sys.stderr)
