@@ -373,8 +373,9 @@ def build_in_children(groups=KERNEL_GROUPS, workers: int | None = None) -> bool:
     if not enabled():
         return False
     if workers is None:
-        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
-            else (os.cpu_count() or 1)
+        from chuteviz.simulation.pool import available_cpus  # the stdlib only: no kernel
+
+        workers = available_cpus()
     if workers <= 1:
         groups = (tuple(n for g in groups for n in g),)
     env = dict(os.environ)
