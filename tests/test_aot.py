@@ -285,28 +285,35 @@ def test_the_jit_twins_import_by_name_in_a_jit_process():
 
 
 #: The ``chuteviz`` command line, from ``sys.argv``, as the console script runs it; then,
-#: in the process that finished, whether it ran on the compiled integrator and loaded numba.
+#: in the process that finished, whether it ran on the compiled integrator and linear model
+#: and loaded numba.
 _COMMAND = """
 import json, sys
 from chuteviz.cli import main
 code = main()
-from chuteviz.physics import dynamics
-print(json.dumps({"code": code, "aot": dynamics._COMPILED is not None,
+from chuteviz.physics import dynamics, linear
+print(json.dumps({"code": code, "aot": [dynamics._COMPILED is not None,
+                                        linear._COMPILED is not None],
                   "numba": "numba" in sys.modules}))
 """
 
 
 @pytest.mark.slow
-def test_a_first_run_builds_the_modules_then_runs_once_on_them(built_module, tmp_path):
-    """A command whose integrator module is missing (a first run, or the first after an
-    edit) builds it in a child process, then runs again in its own place on the compiled
-    modules: it prints its notice once and its summary once, the same summary as a later
-    run, and the process that finishes never imported numba. The module is moved aside for
-    the test (it is put back if the run did not rebuild it)."""
-    path = _aot.module_path(dynamics.AOT)
+@pytest.mark.parametrize("kernel, command", [(dynamics, "simulate pitch-10"),
+                                             (linear, "stability baseline")],
+                         ids=["integrator", "linear model"])
+def test_a_first_run_builds_the_modules_then_runs_once_on_them(built_module, tmp_path,
+                                                               kernel, command):
+    """A command whose module is missing (a first run, or the first after an edit: the
+    integrator's for any command, the linear model's for ``stability`` and ``sweep``) builds
+    it in a child process, then runs again in its own place on the compiled modules: it
+    prints its notice once and its output once, the same as a later run's, and the process
+    that finishes never imported numba. The module is moved aside for the test (and put
+    back if the run did not rebuild it)."""
+    path = _aot.module_path(kernel.AOT)
     aside = tmp_path / path.name
     shutil.move(path, aside)
-    argv = [sys.executable, "-c", _COMMAND, "simulate", "pitch-10"]
+    argv = [sys.executable, "-c", _COMMAND, *command.split()]
     try:
         first = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True,
                                timeout=900)
@@ -315,14 +322,15 @@ def test_a_first_run_builds_the_modules_then_runs_once_on_them(built_module, tmp
             shutil.move(aside, path)
     assert first.returncode == 0, first.stderr
     assert first.stderr.count("compiling chuteviz's kernels") == 1, first.stderr
-    assert "compiling the integrator" not in first.stderr     # not also on the JIT
+    assert "compiling the" not in first.stderr     # not also on the JIT, in-process
     assert path.is_file()
     later = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert later.returncode == 0 and "compiling" not in later.stderr, later.stderr
 
-    def summary(out):   # the solver's wall time is the one number that differs
+    def output(out):   # the solver's wall time is the one number that differs
         return [line for line in out.splitlines() if "RHS evaluations" not in line][:-1]
-    assert summary(first.stdout) == summary(later.stdout)
-    assert first.stdout.count("descent time") == 1
+    assert output(first.stdout) == output(later.stdout) and output(first.stdout)
+    assert first.stdout.count(output(later.stdout)[0]) == 1
     for out in (first.stdout, later.stdout):
-        assert json.loads(out.splitlines()[-1]) == {"code": 0, "aot": True, "numba": False}
+        assert json.loads(out.splitlines()[-1]) == {"code": 0, "aot": [True, True],
+                                                    "numba": False}

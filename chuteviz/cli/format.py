@@ -44,11 +44,12 @@ def notice_if_slow(message: str, after_s: float = 1.0):
 _RESTARTED = "CHUTEVIZ_RESTARTED_AFTER_BUILD"
 
 
-def build_on_first_run() -> None:
+def build_on_first_run(linear_model: bool = False) -> None:
     """The first run of a ``chuteviz`` command that needs the kernels, for these sources (no
-    compiled integrator yet): build every ahead-of-time module in child processes, two at a
-    time on two CPUs (``chuteviz._aot.build_in_children``), then run the same command line
-    again in this process's place (``os.execv``), which loads them.
+    compiled integrator yet, or with ``linear_model``, for ``stability`` and ``sweep``, no
+    compiled linear model): build every missing ahead-of-time module in child processes, two
+    at a time on two CPUs (``chuteviz._aot.build_in_children``), then run the same command
+    line again in this process's place (``os.execve``), which loads them.
 
     Before, a first run compiled the integrator with numba's JIT, ran on it, and then built
     the modules one after another: the integrator's again (with pycc), the codec's and the
@@ -65,12 +66,18 @@ def build_on_first_run() -> None:
         return
     from chuteviz.physics import dynamics
 
-    if dynamics._COMPILED is not None or _aot.failure_marker(dynamics.AOT).exists():
+    kernels = [dynamics]
+    if linear_model:   # imported by these commands anyway
+        from chuteviz.physics import linear
+
+        kernels.append(linear)
+    if all(k._COMPILED is not None or _aot.failure_marker(k.AOT).exists() for k in kernels):
         return
     with notice_if_slow("compiling chuteviz's kernels with numba (first run only, about 2 "
                         "min; later runs load them) ..."):
         built = _aot.build_in_children()
-    if not (built or _aot.module_path(dynamics.AOT).is_file()):
+    if not (built or any(_aot.module_path(k.AOT).is_file() for k in kernels
+                         if k._COMPILED is None)):
         return  # not buildable here: the command runs on the JIT, as it always could
     sys.stdout.flush()
     sys.stderr.flush()

@@ -523,7 +523,7 @@ def _add_sweep(sub) -> None:
                    help="override a case key on every case, e.g. --set equations=as-published")
     p.add_argument("--force", action="store_true",
                    help="start afresh if DIR holds the results of a different sweep file")
-    p.set_defaults(func=cmd_sweep, kernels=True)
+    p.set_defaults(func=cmd_sweep, kernels="linear")
 
 
 def _add_stability(sub) -> None:
@@ -544,7 +544,7 @@ def _add_stability(sub) -> None:
                    help="processes for --map (default: every CPU this process may use)")
     _case_options(p)
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
-    p.set_defaults(func=cmd_stability, kernels=True)
+    p.set_defaults(func=cmd_stability, kernels="linear")
 
 
 def _add_info(sub) -> None:
@@ -594,7 +594,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         if argv is None and getattr(args, "kernels", False):  # the command line itself
-            build_on_first_run()
+            build_on_first_run(linear_model=args.kernels == "linear")
         return args.func(args)
     except OutputExistsError as e:
         print(f"chuteviz: error: {e}; pass --force to {e.force_action}", file=sys.stderr)
