@@ -46,7 +46,7 @@ def pytest_configure(config):
     from chuteviz.cli.format import notice_if_slow
 
     with notice_if_slow("conftest: compiling chuteviz's kernels with numba (a fresh clone "
-                        "only, about 2 min) ..."):
+                        "only, 2-3 min) ..."):
         _aot.build_in_children()
 
 

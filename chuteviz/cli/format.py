@@ -73,7 +73,7 @@ def build_on_first_run(linear_model: bool = False) -> None:
         kernels.append(linear)
     if all(k._COMPILED is not None or _aot.failure_marker(k.AOT).exists() for k in kernels):
         return
-    with notice_if_slow("compiling chuteviz's kernels with numba (first run only, about 2 "
+    with notice_if_slow("compiling chuteviz's kernels with numba (first run only, 2-3 "
                         "min; later runs load them) ..."):
         built = _aot.build_in_children()
     if not (built or any(_aot.module_path(k.AOT).is_file() for k in kernels
