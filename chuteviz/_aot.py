@@ -367,6 +367,7 @@ def build_in_children(groups=KERNEL_GROUPS, workers: int | None = None) -> bool:
     current sources, as :func:`build` in this process would make (it is the same function).
     Nothing is printed (a child's output is discarded); a failed build leaves its marker, as
     in-process. Ctrl-C stops the children too."""
+    import signal
     import subprocess
     import time
 
@@ -394,10 +395,16 @@ def build_in_children(groups=KERNEL_GROUPS, workers: int | None = None) -> bool:
             done = [c for c in running if c.returncode is not None]
             ok &= all(c.returncode == 0 for c in done)
             running = [c for c in running if c.returncode is None]
-    finally:
-        for c in running:  # interrupted: no child left building behind us
-            c.kill()
-            c.wait()
+    finally:  # interrupted: no child left building behind us
+        for c in running:   # as Ctrl-C does: a child then removes its temporary folder
+            c.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 10.0
+        for c in running:
+            try:
+                c.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:   # deep in a compile: stop it outright
+                c.kill()
+                c.wait()
     return ok
 
 
