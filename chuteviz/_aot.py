@@ -346,14 +346,14 @@ _CHILD = ("import sys; from chuteviz._aot import _build_child; "
 
 def _build_child(names) -> int:
     """In a child process: import each kernel module (on numba's JIT where its compiled
-    module is missing) and :func:`build` what is missing. Exit status 0 when every module
-    is built."""
+    module is missing) and :func:`build_missing` what is missing. Exit status 0 when every
+    module is built."""
     import importlib
 
     ok = True
     for name in names:
         module = importlib.import_module(name)
-        ok &= module._COMPILED is not None or build(module.AOT, module) is not None
+        ok &= module._COMPILED is not None or build_missing(module) is not None
     return 0 if ok else 1
 
 
