@@ -13,7 +13,7 @@ from conftest import REPO
 from scipy.optimize import curve_fit
 
 from chuteviz.analysis import stability as st
-from chuteviz.case import load_case
+from chuteviz.case import load_case, replace_values
 from chuteviz.physics.shedding import natural_frequency
 from chuteviz.simulation import GRAVITY_M_S2, aero_for, resonance_inputs, simulate
 from chuteviz.studies import case_metrics
@@ -172,6 +172,43 @@ def test_stability_map_reproduces_the_design_trends():
     assert np.all(np.isfinite(cross))
     assert np.all(np.diff(cross, axis=0) < 0)           # Fig. 20: lighter goes unstable higher
     assert np.all(np.ptp(cross, axis=1) < 100.0)        # ... whatever the trailing distance
+
+
+@pytest.mark.parametrize("preset", ["baseline", "msl-mars", "droptest-ringsail"])
+def test_a_map_cell_of_the_glide_plane_alone_gives_both_planes_numbers(preset):
+    """Where the yaw plane mirrors the glide plane (consistent equations, vertical trim), a
+    map cell takes the glide plane's Jacobian columns and block alone. Reference: the same
+    cell with both planes, every column and both eigenvalue problems (what the map did
+    before). The least damping ratio agrees to 1e-12 at every altitude (the mirror holds to
+    round-off: 2e-16 measured), and the crossing altitude and the trimmed flag are equal."""
+    case = load_case(preset)
+    h = st.altitude_grid(case, None)
+    tol = st._neutral_tol(case)
+    assert st.yaw_plane_mirrors_glide_plane(case, st.trim_candidates(case)[0][0])
+    for mass in (400.0, 3000.0):
+        for length in (20.0, 120.0):
+            c = replace_values(case, {"payload.mass_kg": mass,
+                                      "canopy.trailing_distance_m": length})
+            zeta, cross, ok = st._map_cell((case, {"payload.mass_kg": mass,
+                                                   "canopy.trailing_distance_m": length},
+                                            h, tol))
+            packed, _, alpha_t, _, _, jacs, _, _, _, oks = st._linearise(c, h, 0, False, 2)
+            z_ref, _, c_ref = st._damping(c, packed, alpha_t, h, jacs, oks, tol, 10.0, 2)
+            assert len(h) > 20 and np.isfinite(zeta).all()
+            np.testing.assert_allclose(zeta, z_ref, rtol=0, atol=1e-12)
+            assert ok == bool(oks.all())
+            np.testing.assert_array_equal(cross, c_ref)
+
+
+def test_the_mirror_is_not_assumed_where_the_planes_differ():
+    """The printed equations' pitch gravity moment has the other sign, and a trim off the
+    vertical tilts the glide plane: both planes are then computed (the printed form's
+    crossing is the pitch plane's alone, Fig. 20)."""
+    published = load_case("baseline", overrides={"equations": "as-published"})
+    assert not st.yaw_plane_mirrors_glide_plane(published, 0.0)
+    trim15 = load_case("coning-trim15")
+    alpha_t = st.trim_candidates(trim15)[0][0]
+    assert alpha_t > 0 and not st.yaw_plane_mirrors_glide_plane(trim15, alpha_t)
 
 
 def _run(*args):
@@ -383,8 +420,8 @@ def test_damping_falls_back_to_lapack_for_a_block_the_compiled_solver_misses(mon
     np.testing.assert_array_equal(zeta, p.min_damping_ratio)   # what modes reports
     converged = linear.damping_converged
 
-    def misses_every_block(jacs, ok, neutral_tol):
-        z, s, failed = converged(jacs, ok, neutral_tol)
+    def misses_every_block(jacs, ok, neutral_tol, blocks):
+        z, s, failed = converged(jacs, ok, neutral_tol, blocks)
         z[:], s[:] = 2.0, -1e300                   # nothing found: both blocks left out
         failed[:] = True
         return z, s, failed

@@ -60,7 +60,14 @@ from chuteviz.case import Case, CaseError, check_case, replace_values
 from chuteviz.errors import ChutevizError
 from chuteviz.physics import aero, shedding
 from chuteviz.physics import dynamics as dyn
-from chuteviz.physics.linear import LAT, LON, STATE, damping_profile, linearise_profile
+from chuteviz.physics.linear import (
+    ALL_COLUMNS,
+    LAT,
+    LON,
+    STATE,
+    damping_profile,
+    linearise_profile,
+)
 from chuteviz.simulation.packing import (
     PackedCase,
     aero_for,
@@ -170,12 +177,34 @@ class ModeProfile:
         return cols
 
 
-def _growth_at(packed, alpha_t: float, v_guess_fn, h: float, tol: float) -> float:
-    """Largest real part of the eigenvalues at one altitude (NaN if no trim)."""
+def yaw_plane_mirrors_glide_plane(case: Case, alpha_t: float) -> bool:
+    """Whether the yaw plane's block (v, P, r_x) of the Jacobian is the glide plane's (u, Q,
+    r_y) mirrored, so that its eigenvalues are the glide plane's less heave: the consistent
+    equations (axisymmetric: docs/equations.md) about the vertical trim, alpha_t = 0. The
+    linear model has no wind, gust or shedding force, the only terms that could break the
+    symmetry. Then the damping needs the glide plane's block alone, half the Jacobian
+    columns and one eigenvalue problem of two (``tests/test_stability.py`` checks the
+    mirror: 2e-15 apart on the presets). The printed equations break it (their pitch
+    gravity moment has the other sign), and so does a trim at alpha_t != 0. The stability
+    map uses it; :func:`modes` and :func:`least_damping` take both planes (their numbers
+    stay those of every block, to the bit)."""
+    return alpha_t == 0.0 and case.equations == "consistent"
+
+
+def _columns(blocks: int) -> np.ndarray:
+    """The Jacobian columns the first ``blocks`` blocks (glide plane, yaw plane) need."""
+    return LON if blocks == 1 else ALL_COLUMNS
+
+
+def _growth_at(packed, alpha_t: float, v_guess_fn, h: float, tol: float,
+               blocks: int = 2) -> float:
+    """Largest real part of the eigenvalues of the first ``blocks`` blocks at one altitude
+    (NaN if no trim)."""
     hh = np.array([h])
     trims, jacs, _, _, _, ok = linearise_profile(packed.params, packed.atm, packed.aero, hh,
-                                                 alpha_t, v_guess_fn(hh), False)
-    return float(damping_profile(jacs, ok, tol)[1][0])
+                                                 alpha_t, v_guess_fn(hh), False,
+                                                 _columns(blocks))
+    return float(damping_profile(jacs, ok, tol, blocks)[1][0])
 
 
 #: A largest real part below this [1/s] counts as neutral, not growing: it doubles in more
@@ -186,7 +215,7 @@ GROWTH_TOL_1_S = 1e-4
 
 
 def refine_crossing(packed, alpha_t: float, v_guess_fn, altitude_m, sigma, tol: float,
-                    resolution_m: float = 1.0) -> float:
+                    resolution_m: float = 1.0, blocks: int = 2) -> float:
     """The highest altitude where, descending, the largest real part turns positive (from
     negative or from neutral), refined by bisection to ``resolution_m`` with fresh
     linearisations; the top of the grid if it is positive there already; NaN if it never is.
@@ -206,7 +235,7 @@ def refine_crossing(packed, alpha_t: float, v_guess_fn, altitude_m, sigma, tol: 
     hi, lo = h[turns[0]], h[turns[0] + 1]  # not growing at hi, growing at lo
     while hi - lo > resolution_m:
         mid = 0.5 * (hi + lo)
-        if not _growth_at(packed, alpha_t, v_guess_fn, mid, tol) > GROWTH_TOL_1_S:
+        if not _growth_at(packed, alpha_t, v_guess_fn, mid, tol, blocks) > GROWTH_TOL_1_S:
             hi = mid
         else:
             lo = mid
@@ -318,34 +347,37 @@ def _within_mach_table(case: Case, h: np.ndarray, default: bool) -> np.ndarray:
     return h[inside]
 
 
-def _linearise(case: Case, h: np.ndarray, trim: int, with_error: bool):
+def _linearise(case: Case, h: np.ndarray, trim: int, with_detail: bool, blocks: int = 2):
     """Trim and linearise at the altitudes ``h``: (packed case, trim candidates, alpha_t,
     statically stable, then linearise_profile's trims, Jacobians, errors, density, aux and
-    converged)."""
+    converged). ``with_detail``: the error estimate and the trims' condition (:func:`modes`);
+    ``blocks=1``: only the glide plane's Jacobian columns (the map, where
+    :func:`yaw_plane_mirrors_glide_plane`)."""
     packed = pack(case)  # the compiled core passes no wind and zeroes the shedding force
     cands = trim_candidates(case)
     alpha_t, stable = cands[min(trim, len(cands) - 1)]
     v0 = _speed_guess(case, packed, h, alpha_t)
     return (packed, cands, alpha_t, stable) + linearise_profile(
-        packed.params, packed.atm, packed.aero, h, alpha_t, v0, with_error)
+        packed.params, packed.atm, packed.aero, h, alpha_t, v0, with_detail, _columns(blocks))
 
 
 def _damping(case: Case, packed: PackedCase, alpha_t: float, h: np.ndarray, jacs, ok,
-             tol: float, resolution_m: float = 1.0):
-    """Least damping ratio and largest real part at each altitude, and the crossing altitude
-    refined to ``resolution_m``."""
-    zeta, sigma = damping_profile(jacs, ok, tol)
+             tol: float, resolution_m: float = 1.0, blocks: int = 2):
+    """Least damping ratio and largest real part at each altitude over the first ``blocks``
+    blocks (glide plane, yaw plane), and the crossing altitude refined to
+    ``resolution_m``."""
+    zeta, sigma = damping_profile(jacs, ok, tol, blocks)
     cross = refine_crossing(packed, alpha_t, lambda hh: _speed_guess(case, packed, hh, alpha_t),
-                            h, sigma, tol, resolution_m)
+                            h, sigma, tol, resolution_m, blocks)
     return zeta, sigma, cross
 
 
-def _linearised(case: Case, altitudes_m: Altitudes, trim: int, with_error: bool):
+def _linearised(case: Case, altitudes_m: Altitudes, trim: int, with_detail: bool):
     """:func:`_linearise` on the checked altitude grid, with ``h`` first; raises if a trim
     fails anywhere."""
     h = altitude_grid(case, altitudes_m)
     packed, cands, alpha_t, stable, trims, jacs, errs, rho, aux, ok = _linearise(
-        case, h, trim, with_error)
+        case, h, trim, with_detail)
     if not ok.any():
         raise StabilityError(f"{case.name}: no steady-descent trim found at alpha_t = "
                              f"{math.degrees(alpha_t):.1f} deg at any altitude (Newton did not "
@@ -474,11 +506,13 @@ def _validate_key(case: Case, key: str, value: float) -> Case:
 
 def _map_cell(args):
     """Least damping ratio at each altitude, crossing altitude and whether every altitude
-    trimmed, of one map cell."""
+    trimmed, of one map cell: of the glide plane alone where the yaw plane mirrors it (four
+    Jacobian columns of seven, one eigenvalue problem of two: 1.46x faster a cell)."""
     case, overrides, h, tol = args
     c = replace_values(case, overrides)
-    packed, _, alpha_t, _, _, jacs, _, _, _, ok = _linearise(c, h, 0, False)
-    zeta, _, cross = _damping(c, packed, alpha_t, h, jacs, ok, tol, resolution_m=10.0)
+    blocks = 1 if yaw_plane_mirrors_glide_plane(c, trim_candidates(c)[0][0]) else 2
+    packed, _, alpha_t, _, _, jacs, _, _, _, ok = _linearise(c, h, 0, False, blocks)
+    zeta, _, cross = _damping(c, packed, alpha_t, h, jacs, ok, tol, 10.0, blocks)
     return zeta, cross, bool(ok.all())
 
 

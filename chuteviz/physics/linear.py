@@ -28,12 +28,13 @@ from chuteviz.physics import dynamics as _dynamics
 
 _R1, _R2, _R3 = (_aot.Arr(np.float64, n) for n in (1, 2, 3))
 _B1, _B2 = _aot.Arr(np.bool_, 1), _aot.Arr(np.bool_, 2)
+_I1 = _aot.Arr(np.int64, 1)
 #: The entry points the Python side calls, as compiled ahead of time (:mod:`chuteviz._aot`).
 #: The kernel's code includes the integrator's right-hand side, so its sources too.
 AOT = _aot.Kernel("linear", ("physics/linear.py", "physics/eigen.py", *_dynamics.AOT.sources), {
     "linearise_profile": ((_R2, _R3, _R1, _R1, _R2, _B1),
-                          (_R1, _R2, _R2, _R1, "f8", _R1, "b1")),
-    "damping_converged": ((_R1, _R1, _B2), (_R3, _B1, "f8")),
+                          (_R1, _R2, _R2, _R1, "f8", _R1, "b1", _I1)),
+    "damping_converged": ((_R1, _R1, _B2), (_R3, _B1, "f8", "i8")),
     "pendulum_frequencies": (_R1, (_R1, _R1, "f8", _R1, _R2, _R2)),
     "fill_resonance": ("void", (_aot.Arr(np.float64, 2, written=True), "i8", "i8", "f8", _R1,
                                 _R2, _R2)),
@@ -223,7 +224,8 @@ _TRIM_X = np.array([0, 2, 6])
 _TRIM_F = np.array([0, 2, 4])
 
 
-_ALL_COLUMNS = np.arange(7)
+#: Every column of the reduced Jacobian; :data:`LON` alone is the glide plane's block.
+ALL_COLUMNS = np.arange(7)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -292,13 +294,15 @@ def _trim(h, q, table, aero, g_u, g_w, g_ry, y, dy, aux, x, f0, full, xp, f1, f2
 
 
 @njit(cache=True, error_model="numpy")
-def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess, with_error):
+def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess, with_detail, columns):
     """Trim and Jacobian at each altitude (top to bottom, each trim warm-starting the next).
 
     Returns (trims (n, 7), jacobians (n, 7, 7), jacobian errors (n,), density (n,), aux (n,
     NAUX), converged (n,)). ``v_guess[i]`` is the analytic steady-descent speed at altitude i.
-    ``with_error=False`` skips the error estimate (a second Jacobian at twice the step; the
-    errors are then NaN): the stability map does not use it.
+    ``with_detail=False`` skips the error estimate (a second Jacobian at twice the step; the
+    errors are then NaN) and the trims' condition (aux is then zero): the damping alone (a
+    map, a sweep's crossing) uses neither. Only the Jacobian ``columns`` are computed (the
+    others are NaN): :data:`ALL_COLUMNS`, or :data:`LON` for the glide plane's block alone.
     """
     n = altitudes.shape[0]
     trims = np.full((n, 7), np.nan)
@@ -343,24 +347,30 @@ def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess, with_error):
         have_prev = True
         trims[i] = x
         j1 = jacs[i]
-        j1[:, :] = 0.0
-        jacobian_columns(x, _ALL_COLUMNS, h, q, table, aero, JACOBIAN_STEP, y, dy, aux,
-                          xp, f1, f2, j1)
-        if with_error:
-            jacobian_columns(x, _ALL_COLUMNS, h, q, table, aero, 2.0 * JACOBIAN_STEP,
-                              y, dy, aux, xp, f1, f2, j2)
-            big = np.max(np.abs(j1))
-            errs[i] = np.max(np.abs(j1 - j2)) / big if big > 0 else 0.0
-        reduced_rhs(x, h, q, table, aero, y, dy, aux, f, True)  # aux: the trim's condition
-        auxs[i] = aux
+        jacobian_columns(x, columns, h, q, table, aero, JACOBIAN_STEP, y, dy, aux, xp, f1, f2,
+                         j1)
+        if with_detail:
+            jacobian_columns(x, columns, h, q, table, aero, 2.0 * JACOBIAN_STEP,
+                             y, dy, aux, xp, f1, f2, j2)
+            big = 0.0   # np.max(np.abs(...)) over the columns computed: NaN if any is
+            worst = 0.0
+            for c in range(columns.shape[0]):
+                for r in range(7):
+                    a, b = abs(j1[r, columns[c]]), abs(j1[r, columns[c]] - j2[r, columns[c]])
+                    big = a if (a > big or a != a) and big == big else big
+                    worst = b if (b > worst or b != b) and worst == worst else worst
+            errs[i] = worst / big if big > 0 else 0.0
+            reduced_rhs(x, h, q, table, aero, y, dy, aux, f, True)  # the trim's condition
+            auxs[i] = aux
     return trims, jacs, errs, rhos, auxs, ok
 
 
 @njit(cache=True, error_model="numpy")
-def damping_converged(jacs, ok, neutral_tol):
+def damping_converged(jacs, ok, neutral_tol, blocks):
     """:func:`damping_profile` over the blocks whose eigenvalues
-    :func:`chuteviz.physics.eigen.eigenvalues` finds; also returns, per altitude, which of
-    the two blocks (glide plane, yaw plane) it did not converge on (left out here)."""
+    :func:`chuteviz.physics.eigen.eigenvalues` finds, the first ``blocks`` of (glide plane,
+    yaw plane); also returns, per altitude, which of the two it did not converge on (left
+    out here)."""
     n = jacs.shape[0]
     zeta = np.full(n, np.nan)
     sigma = np.full(n, np.nan)
@@ -373,7 +383,7 @@ def damping_converged(jacs, ok, neutral_tol):
             continue
         zmin = 2.0
         smax = -1e300
-        for blk in range(2):
+        for blk in range(blocks):
             idx = LON if blk == 0 else LAT
             m = idx.shape[0]
             for r in range(m):
@@ -393,13 +403,15 @@ def damping_converged(jacs, ok, neutral_tol):
     return zeta, sigma, failed
 
 
-def damping_profile(jacs, ok, neutral_tol):
+def damping_profile(jacs, ok, neutral_tol, blocks=2):
     """Least damping ratio and largest real part over all eigenvalues at each altitude,
     leaving out neutral eigenvalues (|lambda| < neutral_tol: the glide azimuth), for the
-    Jacobians ``jacs`` (n, 7, 7) where ``ok``. The eigenvalues of each block come from
-    :func:`chuteviz.physics.eigen.eigenvalues` (compiled), or from LAPACK
-    (``numpy.linalg.eigvals``) if its iteration does not converge."""
-    zeta, sigma, failed = damping_converged(jacs, ok, neutral_tol)
+    Jacobians ``jacs`` (n, 7, 7) where ``ok``: of both blocks, or with ``blocks=1`` of the
+    glide plane's alone (for a system whose yaw plane mirrors it: see
+    :func:`chuteviz.analysis.stability.yaw_plane_mirrors_glide_plane`). The eigenvalues of
+    each block come from :func:`chuteviz.physics.eigen.eigenvalues` (compiled), or from
+    LAPACK (``numpy.linalg.eigvals``) if its iteration does not converge."""
+    zeta, sigma, failed = damping_converged(jacs, ok, neutral_tol, blocks)
     for i, blk in zip(*np.nonzero(failed)):
         idx = LON if blk == 0 else LAT
         lam = np.linalg.eigvals(jacs[i][np.ix_(idx, idx)])
