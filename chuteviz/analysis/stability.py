@@ -182,12 +182,13 @@ def yaw_plane_mirrors_glide_plane(case: Case, alpha_t: float) -> bool:
     r_y) mirrored, so that its eigenvalues are the glide plane's less heave: the consistent
     equations (axisymmetric: docs/equations.md) about the vertical trim, alpha_t = 0. The
     linear model has no wind, gust or shedding force, the only terms that could break the
-    symmetry. Then the damping needs the glide plane's block alone, half the Jacobian
-    columns and one eigenvalue problem of two (``tests/test_stability.py`` checks the
-    mirror: 2e-15 apart on the presets). The printed equations break it (their pitch
-    gravity moment has the other sign), and so does a trim at alpha_t != 0. The stability
-    map uses it; :func:`modes` and :func:`least_damping` take both planes (their numbers
-    stay those of every block, to the bit)."""
+    symmetry. Then the damping needs the glide plane's block alone: four Jacobian columns
+    of seven and one eigenvalue problem of two (the presets' pitch and yaw pendulum
+    eigenvalues agree to 2e-15 relative; ``tests/test_stability.py`` checks that a map cell
+    gives both planes' least damping ratio to 1e-12). The printed equations break it
+    (their pitch gravity moment has the other sign), and so does a trim at alpha_t != 0.
+    The stability map uses it; :func:`modes` and :func:`least_damping` take both planes
+    (their numbers stay those of every block, to the bit)."""
     return alpha_t == 0.0 and case.equations == "consistent"
 
 
