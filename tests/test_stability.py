@@ -187,11 +187,9 @@ def test_a_map_cell_of_the_glide_plane_alone_gives_both_planes_numbers(preset):
     assert st.yaw_plane_mirrors_glide_plane(case, st.trim_candidates(case)[0][0])
     for mass in (400.0, 3000.0):
         for length in (20.0, 120.0):
-            c = replace_values(case, {"payload.mass_kg": mass,
-                                      "canopy.trailing_distance_m": length})
-            zeta, cross, ok = st._map_cell((case, {"payload.mass_kg": mass,
-                                                   "canopy.trailing_distance_m": length},
-                                            h, tol))
+            overrides = {"payload.mass_kg": mass, "canopy.trailing_distance_m": length}
+            zeta, cross, ok = st._map_cell((case, overrides, h, tol))
+            c = replace_values(case, overrides)
             packed, _, alpha_t, _, _, jacs, _, _, _, oks = st._linearise(c, h, 0, False, 2)
             z_ref, _, c_ref = st._damping(c, packed, alpha_t, h, jacs, oks, tol, 10.0, 2)
             assert len(h) > 20 and np.isfinite(zeta).all()

@@ -352,14 +352,9 @@ def linearise_profile(p, atm, aero, altitudes, alpha_trim, v_guess, with_detail,
         if with_detail:
             jacobian_columns(x, columns, h, q, table, aero, 2.0 * JACOBIAN_STEP,
                              y, dy, aux, xp, f1, f2, j2)
-            big = 0.0   # np.max(np.abs(...)) over the columns computed: NaN if any is
-            worst = 0.0
-            for c in range(columns.shape[0]):
-                for r in range(7):
-                    a, b = abs(j1[r, columns[c]]), abs(j1[r, columns[c]] - j2[r, columns[c]])
-                    big = a if (a > big or a != a) and big == big else big
-                    worst = b if (b > worst or b != b) and worst == worst else worst
-            errs[i] = worst / big if big > 0 else 0.0
+            c1, c2 = j1[:, columns], j2[:, columns]   # the columns computed
+            big = np.max(np.abs(c1))
+            errs[i] = np.max(np.abs(c1 - c2)) / big if big > 0 else 0.0
             reduced_rhs(x, h, q, table, aero, y, dy, aux, f, True)  # the trim's condition
             auxs[i] = aux
     return trims, jacs, errs, rhos, auxs, ok
