@@ -456,7 +456,8 @@ def cmd_info(args) -> int:
 def cmd_sensors(args) -> int:
     from chuteviz import sensors
 
-    log = sensors.read_sensor_log(args.file, args.mapping)
+    args.files = [args.file]
+    log = _sensor_logs(args)
     t0, t1 = log.span_s()
     print(f"{args.file}: {log.name}")
     if log.source:
@@ -473,6 +474,67 @@ def cmd_sensors(args) -> int:
           + " m")
     for f in sensors.check(log):
         print(f"warning: {f.message}", file=sys.stderr)
+    return 0
+
+
+def _sensor_logs(args):
+    """The command's sensor files, read (through ``--mapping``) and merged into one log."""
+    from chuteviz import sensors
+    from chuteviz.sensors.log import merge
+
+    return merge(sensors.read_sensor_log(f, args.mapping) for f in args.files)
+
+
+def cmd_reconstruct(args) -> int:
+    import numpy as np
+
+    from chuteviz import reconstruction as rc
+    from chuteviz import sensors
+    from chuteviz.reports.reconstruction import write_overlay_csv
+
+    settings = {}
+    if args.case:
+        from chuteviz.simulation.packing import atmosphere_for, gravity_for
+
+        case = load_case(args.case)
+        settings.update(gravity_m_s2=gravity_for(case), ground_height_m=case.ground_elevation_m,
+                        atmosphere=atmosphere_for(case))
+        if case.sensors.grade and not args.sensors:
+            settings["grade"] = case.sensors.grade
+    if args.sensors:
+        settings["grade"] = args.sensors
+    from chuteviz.overwrite import claim
+
+    claim([args.output], overwrite=args.force)
+    _warn_name("-o", args.output, ".csv", "reconstruction is an overlay CSV",
+               "'chuteviz view --overlay' reads it")
+    log = _sensor_logs(args)
+    for f in sensors.check(log):
+        print(f"warning: {f.message}", file=sys.stderr)
+    est = rc.reconstruct(log, rc.Settings(**settings))
+    ev = est.events
+    name = log.name + " (reconstructed)"
+    write_overlay_csv(est, args.output, name=name, overwrite=args.force)
+    t = est["time_s"]
+    tilt = np.degrees(est["tilt_rad"])
+    print(f"{name}: {t[0]:.2f} to {t[-1]:.2f} s at {1.0 / (t[1] - t[0]):.0f} Hz")
+    print(f"  release                 t = {ev.release_s:.3f} s"
+          + (f" (after a still period from {ev.still_start_s:.2f} s)"
+             if ev.still_end_s == ev.still_end_s else " (the log's start)"))
+    if ev.line_stretch_s == ev.line_stretch_s:
+        sat = " (accelerometer saturated: at least)" if ev.opening_load_saturated else ""
+        print(f"  line stretch            t = {ev.line_stretch_s:.3f} s, opening load "
+              f"{ev.opening_load_m_s2 / 9.80665:.1f} g{sat}")
+    print(f"  alignment               {est.alignment.how}")
+    print("  measurements            " + ", ".join(
+        f"{k.replace('_', ' ')} {v}" + (f" ({est.rejected[k]} rejected)" if est.rejected[k]
+                                        else "")
+        for k, v in est.used.items() if v or est.rejected[k]))
+    print(f"  tilt                    max {tilt.max():.2f} deg, median 1-sigma "
+          f"{np.degrees(np.median(est['sigma_tilt_rad'])):.2f} deg")
+    for u in est.unobserved:
+        print(f"  not observed            {u}")
+    print(f"  wrote                   {args.output}")
     return 0
 
 
@@ -647,6 +709,27 @@ def _add_sensors(sub) -> None:
     p.set_defaults(func=cmd_sensors)
 
 
+def _add_reconstruct(sub) -> None:
+    p = sub.add_parser("reconstruct", help="estimate the flown motion of a drop test from its "
+                                           "sensor logs (IMU, barometer, GPS)")
+    p.add_argument("files", nargs="+", metavar="SENSORS",
+                   help="sensor logs: canonical CSVs, or any CSVs with --mapping; several "
+                        "files are one test (say an IMU file and a GPS file)")
+    p.add_argument("--mapping", metavar="MAP.toml",
+                   help="which of the CSVs' columns are which sensor's (docs/reconstruction.md)")
+    p.add_argument("--sensors", metavar="GRADE",
+                   help="the sensors' error model the estimator assumes: mems (default), "
+                        "tactical or a grade TOML file")
+    p.add_argument("--case", metavar="CASE",
+                   help="the tested system's case: its planet's gravity, atmosphere, ground "
+                        "elevation and sensor grade")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.csv",
+                   help="the reconstruction, as an overlay CSV for 'chuteviz view --overlay' "
+                        "with each channel's 1-sigma")
+    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    p.set_defaults(func=cmd_reconstruct)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="chuteviz",
@@ -664,6 +747,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_info(sub)
     _add_export(sub)
     _add_sensors(sub)
+    _add_reconstruct(sub)
     return parser
 
 

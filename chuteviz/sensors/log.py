@@ -83,3 +83,35 @@ class SensorLog:
         """The first and last stamp of any stream."""
         times = [s["time_s"] for s in self.streams.values() if len(s["time_s"])]
         return float(min(t[0] for t in times)), float(max(t[-1] for t in times))
+
+
+def merge(logs) -> SensorLog:
+    """One log of several files' streams (an IMU file, a GPS file, ...): each stream from the
+    one file that has it; the mounting, position and reference of the first that gives them.
+
+    Raises
+    ------
+    DataFileError
+        If two files have the same stream.
+    """
+    from chuteviz.errors import DataFileError
+
+    logs = list(logs)
+    if len(logs) == 1:
+        return logs[0]
+    streams, owner = {}, {}
+    for log in logs:
+        for name, cols in log.streams.items():
+            if name in streams:
+                raise DataFileError(f"{log.name}: both it and {owner[name]} have {name} samples: "
+                                    "give each sensor's samples in one file")
+            streams[name], owner[name] = dict(cols), log.name
+    first = next((g for g in logs if any(g.imu_position_m) or any(g.imu_mounting_euler_zyx_deg)),
+                 logs[0])
+    ref = next((g.gps_reference_lat_lon_deg for g in logs if g.gps_reference_lat_lon_deg), None)
+    ranges = {}
+    for g in logs:
+        ranges.update(g.ranges)
+    return SensorLog(streams, first.imu_mounting_euler_zyx_deg, first.imu_position_m, ref, ranges,
+                     name=" + ".join(g.name for g in logs),
+                     source="; ".join(g.source for g in logs if g.source))

@@ -1,0 +1,213 @@
+"""The estimator against known truth: simulated runs seen through synthetic sensors
+(docs/reconstruction.md, "The estimator").
+
+References: the run's own columns (the tilt of its symmetry axis, the payload's position and
+altitude, its attitude from the quaternion columns); for the events, a hand-made IMU record
+whose still period, release and opening are known by construction. Each tolerance is stated
+where it is used; the coverage tests count how often the truth lies inside the stated
+1-sigma and 2-sigma over seeds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import REPO
+from scipy.spatial.transform import Rotation
+
+from chuteviz import load_case, sensors, simulate
+from chuteviz.errors import DataFileError
+from chuteviz.reconstruction import Settings, detect, reconstruct
+from chuteviz.sensors.log import SensorLog
+from chuteviz.sensors.truth import truth
+
+G0 = 9.80665
+#: the baseline from 1 km at 20 deg (the seed's 100 m/s release, so an opening load that
+#: saturates the mems accelerometer for 0.17 s), its IMU 0.3 m off the CG and turned
+SWING = {"initial.altitude_m": 1000.0, "initial.pitch_deg": 20.0, "initial.yaw_deg": 5.0,
+         "solver.output_rate_hz": 200.0, "sensors.imu_position_m": [0.2, -0.1, 0.3],
+         "sensors.imu_mounting_euler_zyx_deg": [40.0, 0.0, 0.0]}
+SETTINGS = Settings(ground_height_m=0.0)
+
+
+@pytest.fixture(scope="module")
+def swing():
+    return simulate(load_case("baseline").with_overrides(SWING))
+
+
+def reseeded(traj, seed):
+    """The same run with another sensors.seed (the sensors read it from the case)."""
+    return dataclasses.replace(traj, case=traj.case.with_overrides({"sensors.seed": seed}))
+
+
+def attitude_error(traj, est):
+    """The estimate's attitude error as a rotation vector in IMU axes [rad], at its epochs."""
+    tr = truth(traj)
+    i = np.clip(np.searchsorted(tr.time_s, est["time_s"]), 0, len(tr.time_s) - 1)
+    true = Rotation.from_matrix(tr.imu_to_ned[i])
+    got = Rotation.from_quat(np.column_stack([est["quat_x"], est["quat_y"], est["quat_z"],
+                                              est["quat_w"]]))
+    return (true.inv() * got).as_rotvec()
+
+
+def clean_grade(tmp_path):
+    """mems's rates, ranges and GPS latency, every error off."""
+    f = tmp_path / "clean.toml"
+    off = {"gyro": "noise_density bias bias_walk scale_factor misalignment quantum jitter_s",
+           "accel": "noise_density bias bias_walk scale_factor misalignment quantum jitter_s",
+           "baro": "noise bias bias_walk quantum jitter_s",
+           "gps": "horizontal_m vertical_m velocity_m_s jitter_s"}
+    f.write_text('base = "mems"\n' + "".join(
+        f"[{table}]\n" + "".join(f"{k} = 0.0\n" for k in keys.split())
+        for table, keys in off.items()))
+    return f
+
+
+def test_error_free_sensors_give_the_flown_motion(swing, tmp_path):
+    """Sensors without errors (the estimator still assumes mems's): the tilt within 0.05
+    deg and the payload within 0.05 m of the run's, after the 0.17 s the accelerometer is
+    saturated and the first GPS fix (the first 2 s)."""
+    log = sensors.synthesize(swing, sensors.load_grade(clean_grade(tmp_path)))
+    est = reconstruct(log, SETTINGS)
+    t = est["time_s"]
+    late = t > 2.0
+    tilt_true = np.interp(t, swing["time_s"], swing["tilt_rad"])
+    assert np.max(np.abs(np.degrees(est["tilt_rad"] - tilt_true))[late]) < 0.05
+    tr = truth(swing)
+    C = Rotation.from_euler("ZYX", SWING["sensors.imu_mounting_euler_zyx_deg"],
+                            degrees=True).as_matrix()
+    p_imu = tr.position_ned_m + tr.imu_to_ned @ (C.T @ SWING["sensors.imu_position_m"])
+    p = np.column_stack([np.interp(t, tr.time_s, p_imu[:, k]) for k in range(3)])
+    got = np.column_stack([est["north_m"], est["east_m"], est["down_m"]])
+    assert np.max(np.linalg.norm(got - p, axis=1)[late]) < 0.05
+    assert est.used["gps_position"] > 0 and est.unobserved == ()
+
+
+def test_mems_tilt_is_within_its_stated_uncertainty_as_often_as_it_says():
+    """Six seeds of mems sensors on the same run: the attitude error about the two IMU
+    axes across the riser (the tilt's two components), after the first 10 s, lies within
+    the smoother's 1-sigma for 55-97 % of the samples and within 2-sigma for at least 90 %
+    (a Gaussian: 68 % and 95 %; each seed's error is one slowly varying draw, so six seeds
+    pin the fraction down to about +/-15 %). The tilt's RMS error averages under 0.5 deg."""
+    traj = simulate(load_case("baseline").with_overrides(SWING))
+    z, rms = [], []
+    for seed in range(6):
+        run = reseeded(traj, seed)
+        est = reconstruct(sensors.synthesize(run, "mems"), SETTINGS)
+        late = est["time_s"] > 10.0
+        e = attitude_error(run, est)[late][:, :2]
+        s = np.column_stack([est["sigma_attitude_x_rad"], est["sigma_attitude_y_rad"]])[late]
+        z.append(np.abs(e) / s)
+        tilt_true = np.interp(est["time_s"], run["time_s"], run["tilt_rad"])
+        rms.append(np.sqrt(np.mean(np.degrees(est["tilt_rad"] - tilt_true)[late] ** 2)))
+    z = np.concatenate(z)
+    assert 0.55 < np.mean(z < 1.0) < 0.97, np.mean(z < 1.0)
+    assert np.mean(z < 2.0) >= 0.90, np.mean(z < 2.0)
+    assert np.mean(rms) < 0.5, rms
+
+
+def test_without_gps_it_still_gives_attitude_and_altitude_and_says_what_it_could_not(swing):
+    """No GPS: the tilt within 1 deg RMS after 10 s (a weak zero-mean horizontal velocity,
+    1-sigma 30 m/s, holds the vertical), the altitude within its stated 2-sigma (a pressure
+    altitude, biased by the barometer's bias), and the heading, the horizontal motion and
+    the barometer's bias named as not observed."""
+    log = sensors.synthesize(swing, "mems")
+    no_gps = dataclasses.replace(log, streams={k: v for k, v in log.streams.items()
+                                               if k != "gps"})
+    est = reconstruct(no_gps, SETTINGS)
+    t = est["time_s"]
+    late = t > 10.0
+    tilt_err = np.degrees(est["tilt_rad"] - np.interp(t, swing["time_s"], swing["tilt_rad"]))
+    assert np.sqrt(np.mean(tilt_err[late] ** 2)) < 1.0
+    alt_err = est["altitude_m"] - np.interp(t, swing["time_s"], swing["payload_altitude_m"])
+    assert np.mean(np.abs(alt_err[late]) < 2.0 * est["sigma_altitude_m"][late]) > 0.95
+    said = " ".join(est.unobserved)
+    assert "heading" in said and "horizontal" in said and "barometric altitude bias" in said
+
+
+def test_a_saturated_accelerometer_is_down_weighted_not_trusted(swing):
+    """The opening load (112 g at the 100 m/s release) saturates a 16 g accelerometer for
+    0.17 s. The filter widens the velocity's uncertainty over those samples rather than
+    trusting them: the smoothed velocity at release is within its stated 3-sigma of the
+    run's, and from 2 s on the position is back within 0.5 m."""
+    log = sensors.synthesize(swing, "mems")
+    assert sensors.saturated(log, "accel").sum() > 10
+    est = reconstruct(log, SETTINGS)
+    tr = truth(swing)
+    v0 = tr.velocity_ned_m_s[0]
+    got = np.array([est["velocity_north_m_s"][0], est["velocity_east_m_s"][0],
+                    est["velocity_down_m_s"][0]])
+    sig = np.array([est["sigma_velocity_north_m_s"][0], est["sigma_velocity_east_m_s"][0],
+                    est["sigma_velocity_down_m_s"][0]])
+    assert np.all(np.abs(got - v0) < 3.0 * sig) and sig.max() > 1.0
+    t = est["time_s"]
+    late = t > 2.0
+    p = np.column_stack([np.interp(t, tr.time_s, tr.position_ned_m[:, k]) for k in range(3)])
+    got_p = np.column_stack([est["north_m"], est["east_m"], est["down_m"]])
+    assert np.max(np.linalg.norm(got_p - p, axis=1)[late]) < 0.5 + 0.35  # + the IMU's lever
+
+
+def test_events_of_a_hand_made_drop():
+    """2 s still on the hook (|f| = g), 1 s of free fall (|f| = 0.1 g), the lines stretching
+    to a 6 g opening for 0.4 s, then a 1 g descent: the still period ends at 2 s, release
+    and line stretch are found within one sample (5 ms), and the opening load is 6 g."""
+    t = np.arange(0.0, 8.0, 0.005)
+    f = np.where(t < 2.0, 1.0, np.where(t < 3.0, 0.1, np.where(t < 3.4, 6.0, 1.0))) * G0
+    rng = np.random.default_rng(0)
+    accel = np.column_stack([np.zeros_like(t), np.zeros_like(t), f]) + \
+        rng.normal(0.0, 0.03, (len(t), 3))
+    gyro = rng.normal(0.0, 0.002, (len(t), 3))
+    ev = detect(t, gyro, accel, G0)
+    assert abs(ev.still_end_s - 2.0) <= 0.01 and ev.still_start_s == 0.0
+    assert abs(ev.release_s - 2.0) <= 0.005
+    assert abs(ev.line_stretch_s - 3.0) <= 0.005
+    assert abs(ev.opening_load_m_s2 - 6.0 * G0) < 0.2
+
+
+def test_a_log_without_an_imu_is_refused():
+    log = SensorLog({"baro": {"time_s": [0.0, 1.0], "pressure_pa": [90000.0, 90010.0]}},
+                    name="baro only")
+    with pytest.raises(DataFileError, match="needs an IMU"):
+        reconstruct(log)
+
+
+def test_pressure_altitude_inverts_the_atmosphere():
+    """US 1976 at 0, 1, 11 and 20 km back from their pressures to 0.01 m (log-linear
+    between 5 m samples); 103 000 Pa, above the model's floor, within 1 m of the first
+    layer's own formula extended below sea level (138.5 m below)."""
+    from chuteviz.physics.atmosphere import US1976
+    from chuteviz.reconstruction import pressure_altitude
+
+    h = np.array([0.0, 1000.0, 11000.0, 20000.0])
+    assert np.max(np.abs(pressure_altitude(US1976()(h).pressure_pa) - h)) < 0.01
+    below = pressure_altitude(np.array([103000.0]))[0]
+    t0, lapse, gmr = 288.15, -0.0065, 9.80665 * 0.0289644 / 8.31432
+    exact = t0 / lapse * ((103000.0 / 101325.0) ** (-lapse / gmr) - 1.0)
+    assert abs(below - exact) < 1.0 and -139.0 < exact < -138.0
+
+
+@pytest.mark.cli
+def test_reconstruct_writes_an_overlay_that_view_reads(tmp_path):
+    sets = ["--set", "initial.altitude_m=400", "--set", "initial.pitch_deg=10"]
+    s = tmp_path / "s.csv"
+    r = subprocess.run([sys.executable, "-m", "chuteviz", "simulate", "baseline", *sets,
+                        "--sensors", "mems", "--sensors-csv", s, "-o", tmp_path / "run.mcap"],
+                       capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "recon.csv"
+    r = subprocess.run([sys.executable, "-m", "chuteviz", "reconstruct", s, "-o", out],
+                       capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "alignment" in r.stdout and "wrote" in r.stdout
+    from chuteviz.viewer.overlay import load_reconstruction
+
+    rec = load_reconstruction(out)
+    assert "pitch_deg" in rec.columns and len(rec.columns["time_s"]) > 1000
+    r = subprocess.run([sys.executable, "-m", "chuteviz", "view", tmp_path / "run.mcap",
+                        "--overlay", out, "-o", tmp_path / "v.rrd"],
+                       capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert r.returncode == 0, r.stderr
