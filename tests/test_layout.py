@@ -21,7 +21,7 @@ ALLOWED = {
                 "sensors", "reconstruction"},
     "viewer": {"physics", "case", "simulation", "analysis", "telemetry"},
     "sensors": {"physics", "case", "simulation"},
-    "reconstruction": {"physics", "case", "simulation", "sensors"},
+    "reconstruction": {"physics", "case", "simulation", "sensors", "analysis"},
     "cli": {"physics", "case", "simulation", "analysis", "studies", "reports", "telemetry",
             "viewer", "sensors", "reconstruction"},
 }

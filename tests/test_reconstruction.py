@@ -211,3 +211,63 @@ def test_reconstruct_writes_an_overlay_that_view_reads(tmp_path):
                         "--overlay", out, "-o", tmp_path / "v.rrd"],
                        capture_output=True, text=True, cwd=REPO, timeout=600)
     assert r.returncode == 0, r.stderr
+
+
+def test_a_reconstruction_log_is_read_as_a_run(tmp_path):
+    """``-o recon.mcap --case``: a chuteviz.v2 log that read_mcap, info, export, resonance
+    and view take as a run. Reference: the simulated run's own log. Tolerances: the tilt
+    within 0.5 deg RMS and the CG within 2 m RMS after 10 s (issue 35's targets; measured
+    0.27 deg and 0.4 m); the drift wind within 0.3 m/s RMS of the run's constant 4 m/s east,
+    -2 m/s north after 20 s (measured 0.05 m/s); the apparent mass, computed from the
+    case at the reconstructed density, within 0.5 % of the kernel's; the pitch inside its
+    stated 2-sigma at 90 % of the epochs or more; the sources' SHA-256 as hashlib gives it."""
+    import hashlib
+
+    from chuteviz.telemetry import read_mcap, read_reconstruction
+
+    sets = ["--set", "initial.altitude_m=600", "--set", "initial.pitch_deg=10",
+            "--set", "wind.altitude_m=[0, 5000]", "--set", "wind.east_m_s=[4, 4]",
+            "--set", "wind.north_m_s=[-2, -2]"]
+    s, run = tmp_path / "s.csv", tmp_path / "run.mcap"
+    cli = [sys.executable, "-m", "chuteviz"]
+    r = subprocess.run([*cli, "simulate", "baseline", *sets, "--sensors", "mems",
+                        "--sensors-csv", s, "-o", run], capture_output=True, text=True,
+                       cwd=REPO, timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "recon.mcap"
+    r = subprocess.run([*cli, "reconstruct", s, "-o", out], capture_output=True, text=True,
+                       cwd=REPO, timeout=600)
+    assert r.returncode == 2 and "--case" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
+    r = subprocess.run([*cli, "reconstruct", s, "--case", "baseline", "-o", out],
+                       capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert r.returncode == 0, r.stderr
+    sim, rec = read_mcap(run), read_mcap(out)
+    assert rec.termination == "impact" and rec.metadata["reconstruction"]["not_observed"] == "none"
+    t = rec["time_s"]
+    late = t > 10.0
+
+    def err(col):
+        return rec[col] - np.interp(t, sim["time_s"], sim[col])
+
+    assert np.sqrt(np.mean(np.degrees(err("tilt_rad"))[late] ** 2)) < 0.5
+    cg = np.hypot(err("cg_east_m"), err("cg_north_m"))
+    assert np.sqrt(np.mean(cg[late] ** 2 + err("altitude_m")[late] ** 2)) < 2.0
+    windy = t > 20.0
+    assert np.sqrt(np.mean(err("wind_east_m_s")[windy] ** 2
+                           + err("wind_north_m_s")[windy] ** 2)) < 0.3
+    assert np.max(np.abs(err("apparent_mass_kg") / rec["apparent_mass_kg"])[late]) < 5e-3
+    extra = read_reconstruction(out)
+    assert np.array_equal(extra["time_s"], t)
+    inside = np.abs(err("pitch_rad")) <= 2.0 * extra["sigma_pitch_rad"]
+    assert inside[late].mean() >= 0.9
+    assert read_reconstruction(run) is None
+    digest = hashlib.sha256(s.read_bytes()).hexdigest()
+    assert digest in rec.metadata["reconstruction"]["sources"]
+    for cmd in (["info", out], ["export", out, "-o", tmp_path / "recon.parquet"],
+                ["resonance", out, "-o", tmp_path / "res"],
+                ["view", run, out, "-o", tmp_path / "both.rrd"]):
+        r = subprocess.run([*cli, *cmd], capture_output=True, text=True, cwd=REPO, timeout=600)
+        assert r.returncode == 0, (cmd, r.stderr)
+        if cmd[0] == "info":
+            assert "reconstructed from s.csv (sha256 " + digest in r.stdout

@@ -157,13 +157,21 @@ MODEL_COLUMNS = {"seed-iv": "natural_frequency_ivb_hz", "5dof": "natural_frequen
                  "linear": "natural_frequency_linear_hz"}
 
 
+def frequencies_along(case: Case, ins: ResonanceInputs, altitude_m, density_kg_m3,
+                      speed_m_s) -> dict[str, np.ndarray]:
+    """Every f_n estimate, the one the margin uses, f_PVS and the margin at each (CG
+    altitude [m], density [kg/m^3], airspeed [m/s]) sample (seed IV.B eqs. 1-6)."""
+    fn_lin = linear_frequency(case, altitude_m, speed_m_s)
+    return _frequencies(density_kg_m3, speed_m_s, ins, fn_lin)
+
+
 def trajectory_table(traj: Trajectory, ins: ResonanceInputs) -> dict[str, np.ndarray]:
     """Frequencies along the trajectory, recomputed for ``ins`` (so a new St applies)."""
     v = traj.airspeed_m_s
     rho = traj.density_kg_m3
-    fn_lin = linear_frequency(traj.case, traj.altitude_m, v)
     return {"time_s": traj.time_s, "altitude_m": traj.altitude_m, "airspeed_m_s": v,
-            "density_kg_m3": rho, **_frequencies(rho, v, ins, fn_lin)}
+            "density_kg_m3": rho,
+            **frequencies_along(traj.case, ins, traj.altitude_m, rho, v)}
 
 
 def steady_table(case: Case, ins: ResonanceInputs,

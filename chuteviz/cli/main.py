@@ -503,18 +503,33 @@ def cmd_reconstruct(args) -> int:
             settings["grade"] = case.sensors.grade
     if args.sensors:
         settings["grade"] = args.sensors
+    from pathlib import Path
+
     from chuteviz.overwrite import claim
 
+    as_log = Path(args.output).suffix.lower() == ".mcap"
+    if as_log and not args.case:
+        raise ChutevizError(f"-o {args.output}: a reconstruction log needs --case CASE, the "
+                            "tested system (its geometry places the canopy and the CG, and "
+                            "its atmosphere gives the air data); without one, write the "
+                            "angles as an overlay CSV (-o recon.csv)")
     claim([args.output], overwrite=args.force)
-    _warn_name("-o", args.output, ".csv", "reconstruction is an overlay CSV",
-               "'chuteviz view --overlay' reads it")
     log = _sensor_logs(args)
     for f in sensors.check(log):
         print(f"warning: {f.message}", file=sys.stderr)
     est = rc.reconstruct(log, rc.Settings(**settings))
     ev = est.events
     name = log.name + " (reconstructed)"
-    write_overlay_csv(est, args.output, name=name, overwrite=args.force)
+    if as_log:
+        from chuteviz.telemetry import write_reconstruction_mcap
+
+        traj, extra = rc.as_run(est, case)
+        write_reconstruction_mcap(traj, extra, rc.describe(est, args.files, args.case),
+                                  args.output, overwrite=args.force)
+    else:
+        _warn_name("-o", args.output, ".csv", "reconstruction is an overlay CSV unless it "
+                   "ends in .mcap", "'chuteviz view --overlay' reads it")
+        write_overlay_csv(est, args.output, name=name, overwrite=args.force)
     t = est["time_s"]
     tilt = np.degrees(est["tilt_rad"])
     print(f"{name}: {t[0]:.2f} to {t[-1]:.2f} s at {1.0 / (t[1] - t[0]):.0f} Hz")
@@ -526,7 +541,7 @@ def cmd_reconstruct(args) -> int:
         print(f"  line stretch            t = {ev.line_stretch_s:.3f} s, opening load "
               f"{ev.opening_load_m_s2 / 9.80665:.1f} g{sat}")
     print(f"  alignment               {est.alignment.how}")
-    print("  measurements            " + ", ".join(
+    print("  scalar updates          " + ", ".join(
         f"{k.replace('_', ' ')} {v}" + (f" ({est.rejected[k]} rejected)" if est.rejected[k]
                                         else "")
         for k, v in est.used.items() if v or est.rejected[k]))
@@ -534,6 +549,9 @@ def cmd_reconstruct(args) -> int:
           f"{np.degrees(np.median(est['sigma_tilt_rad'])):.2f} deg")
     for u in est.unobserved:
         print(f"  not observed            {u}")
+    if as_log:
+        print(f"  descent                 {traj.termination}, {traj['time_s'][-1]:.1f} s "
+              f"from release; wind by drift (docs/reconstruction.md)")
     print(f"  wrote                   {args.output}")
     return 0
 
@@ -722,10 +740,11 @@ def _add_reconstruct(sub) -> None:
                         "tactical or a grade TOML file")
     p.add_argument("--case", metavar="CASE",
                    help="the tested system's case: its planet's gravity, atmosphere, ground "
-                        "elevation and sensor grade")
-    p.add_argument("-o", "--output", required=True, metavar="FILE.csv",
-                   help="the reconstruction, as an overlay CSV for 'chuteviz view --overlay' "
-                        "with each channel's 1-sigma")
+                        "elevation and sensor grade, and the geometry a .mcap log needs")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.mcap|FILE.csv",
+                   help="the reconstruction: a chuteviz log (.mcap, with --case) that info, "
+                        "view, export and resonance read like a run, or an overlay CSV for "
+                        "'chuteviz view --overlay'; each with its 1-sigma")
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.set_defaults(func=cmd_reconstruct)
 

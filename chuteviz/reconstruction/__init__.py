@@ -5,6 +5,8 @@
   and barometer updates, and its Rauch-Tung-Striebel smoother; an :class:`Estimate`.
 * :class:`Settings`: the sensor grade whose noise model it assumes, and the rest.
 * :func:`detect`: release, line stretch and the opening load from the accelerometer.
+* :func:`as_run`: the estimate as a run's columns, with the case's geometry (a
+  ``chuteviz.v2`` log through :func:`chuteviz.telemetry.write_reconstruction_mcap`).
 
 >>> from chuteviz import sensors, reconstruction
 >>> log = sensors.read_sensor_log("flight.csv", "logger-map.toml")        # doctest: +SKIP
@@ -12,7 +14,9 @@
 >>> est["tilt_rad"], est["sigma_tilt_rad"]                                 # doctest: +SKIP
 """
 
+from chuteviz.reconstruction.as_run import as_run, describe
 from chuteviz.reconstruction.estimate import Estimate, Settings, pressure_altitude, reconstruct
 from chuteviz.reconstruction.events import Events, detect
 
-__all__ = ["Estimate", "Events", "Settings", "detect", "pressure_altitude", "reconstruct"]
+__all__ = ["Estimate", "Events", "Settings", "as_run", "describe", "detect",
+           "pressure_altitude", "reconstruct"]

@@ -79,6 +79,9 @@ class Estimate:
     rejected: Mapping[str, int]
     settings: Settings
     source: str = ""
+    ground_height_m: float = 0.0           # the ground the altitudes are above
+    imu_mounting_euler_zyx_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    imu_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)   # from the payload CG
 
     def __post_init__(self):
         cols = {}
@@ -214,7 +217,9 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
     kinds = ("gps_position", "gps_velocity", "baro_altitude", "level_velocity")
     return Estimate(cols, ev, al, tuple(unobserved),
                     dict(zip(kinds, used.tolist())), dict(zip(kinds, rejected.tolist())),
-                    settings, source=log.source)
+                    settings, source=log.source, ground_height_m=tracks.ground_m,
+                    imu_mounting_euler_zyx_deg=tuple(log.imu_mounting_euler_zyx_deg),
+                    imu_position_m=tuple(log.imu_position_m))
 
 
 @dataclass(frozen=True)
@@ -401,6 +406,19 @@ def _columns(t, X, P, gyro, C):
     horiz = np.where(nrm > 1e-9, horiz / np.maximum(nrm, 1e-12), [1.0, 0.0, 0.0])
     d_local = np.einsum("nji,nj->ni", R, horiz)
     cols["sigma_tilt_rad"] = np.sqrt(np.einsum("ni,nij,nj->n", d_local, Pth, d_local))
+    # pitch's and yaw's: the axis moves by d(z_b) = [a]x d(theta_global), d(theta_global) =
+    # R d(theta_local); theta = atan2(z_b0, z_b2), phi = -asin(z_b1)
+    ax = np.zeros((len(t), 3, 3))
+    ax[:, 0, 1], ax[:, 0, 2], ax[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    ax[:, 1, 0], ax[:, 2, 0], ax[:, 2, 1] = axis[:, 2], -axis[:, 1], axis[:, 0]
+    J = ax @ R                                        # d(z_b) / d(theta_local)
+    rho2 = np.maximum(zb[:, 0] ** 2 + zb[:, 2] ** 2, 1e-12)
+    g_theta = np.column_stack([zb[:, 2] / rho2, np.zeros(len(t)), -zb[:, 0] / rho2])
+    g_phi = np.zeros((len(t), 3))
+    g_phi[:, 1] = -1.0 / np.sqrt(np.maximum(1.0 - zb[:, 1] ** 2, 1e-12))
+    for name, g in (("sigma_pitch_rad", g_theta), ("sigma_yaw_rad", g_phi)):
+        row = np.einsum("ni,nij->nj", g, J)
+        cols[name] = np.sqrt(np.einsum("ni,nij,nj->n", row, Pth, row))
     w = gyro - X[:, 10:13]
     cols["spin_rate_rad_s"] = w @ axis_imu
     return cols

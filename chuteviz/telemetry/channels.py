@@ -38,6 +38,8 @@ V1_FIELD_NAMES = {"natural_frequency_ivb_hz": "natural_frequency_seed_hz"}
 #: wind, so it was exactly 0; the air path it did not record.
 V1_ABSENT_FIELDS = {"wind_up_m_s": 0.0, "air_path_m": float("nan")}
 DEG = 180.0 / np.pi
+#: fields after t_s a channel can have: numbers 2-15, one-byte tags (telemetry._wire)
+MAX_FIELDS = 14
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,11 @@ class Channel:
     message: str
     doc: str
     fields: tuple[Field, ...]
+
+    def __post_init__(self):
+        if len(self.fields) > MAX_FIELDS:
+            raise ValueError(f"channel {self.topic}: {len(self.fields)} fields; the encoder "
+                             f"writes one-byte protobuf tags, so at most {MAX_FIELDS} after t_s")
 
     @property
     def schema_name(self) -> str:
@@ -175,7 +182,53 @@ MODES = Channel("/chute/modes", "Modes",
       doc="largest real part of all eigenvalues (> 0: unstable)"),
 ))
 MODES_PROTO_FILE = "chuteviz/v2/modes.proto"
-del F, V1
+
+#: ``/chute/reconstruction`` and ``/chute/biases``: what a reconstruction of a test
+#: (``chuteviz reconstruct``) adds to the run channels: the smoother's 1-sigma of the
+#: channels it estimates, the spin about the symmetry axis (which the 5-DOF model leaves
+#: out), and the sensor biases (docs/reconstruction.md). A run log has neither.
+_S = " (smoother 1-sigma)"
+_P = " (smoother 1-sigma of the IMU point's; the CG's differs by the attitude's times the lever)"
+RECONSTRUCTION = Channel(
+    "/chute/reconstruction", "Reconstruction",
+    "A test's reconstruction: the spin and the smoother's 1-sigma", (
+        F("spin_rate_deg_s", "spin_rate_rad_s", DEG, unit="deg/s",
+          doc="rate about the symmetry axis, payload to canopy positive (a swivel, or the "
+              "spin under a drogue; not in the 5-DOF model)"),
+        F("sigma_tilt_deg", "sigma_tilt_rad", DEG, unit="deg", doc="tilt_deg" + _S),
+        F("sigma_pitch_deg", "sigma_pitch_rad", DEG, unit="deg", doc="pitch_deg" + _S),
+        F("sigma_yaw_deg", "sigma_yaw_rad", DEG, unit="deg", doc="yaw_deg" + _S),
+        F("sigma_east_m", "sigma_east_m", unit="m", doc="cg_east_m" + _P),
+        F("sigma_north_m", "sigma_north_m", unit="m", doc="cg_north_m" + _P),
+        F("sigma_altitude_m", "sigma_altitude_m", unit="m", doc="altitude_m" + _P),
+        F("sigma_velocity_east_m_s", "sigma_velocity_east_m_s", unit="m/s",
+          doc="velocity_east_m_s" + _S),
+        F("sigma_velocity_north_m_s", "sigma_velocity_north_m_s", unit="m/s",
+          doc="velocity_north_m_s" + _S),
+        F("sigma_velocity_up_m_s", "sigma_velocity_up_m_s", unit="m/s",
+          doc="velocity_up_m_s" + _S),
+        F("sigma_wind_east_m_s", "sigma_wind_east_m_s", unit="m/s",
+          doc="wind_east_m_s, 1-sigma (the drift estimate's scatter and the velocity's)"),
+        F("sigma_wind_north_m_s", "sigma_wind_north_m_s", unit="m/s",
+          doc="wind_north_m_s, 1-sigma"),
+    ))
+#: ``/chute/biases``: the sensor biases a reconstruction estimated (with ``/chute/reconstruction``)
+BIASES = Channel(
+    "/chute/biases", "SensorBiases", "A test's reconstruction: the IMU biases as estimated", (
+        F("gyro_bias_x_deg_s", "gyro_bias_x_rad_s", DEG, unit="deg/s",
+          doc="gyro bias, IMU x, as estimated"),
+        F("gyro_bias_y_deg_s", "gyro_bias_y_rad_s", DEG, unit="deg/s", doc="gyro bias, IMU y"),
+        F("gyro_bias_z_deg_s", "gyro_bias_z_rad_s", DEG, unit="deg/s", doc="gyro bias, IMU z"),
+        F("accel_bias_x_m_s2", "accel_bias_x_m_s2", unit="m/s^2",
+          doc="accelerometer bias, IMU x, as estimated"),
+        F("accel_bias_y_m_s2", "accel_bias_y_m_s2", unit="m/s^2",
+          doc="accelerometer bias, IMU y"),
+        F("accel_bias_z_m_s2", "accel_bias_z_m_s2", unit="m/s^2",
+          doc="accelerometer bias, IMU z"),
+    ))
+RECONSTRUCTION_CHANNELS = (RECONSTRUCTION, BIASES)
+RECONSTRUCTION_PROTO_FILE = "chuteviz/v2/reconstruction.proto"
+del F, V1, _S, _P
 
 TF_TOPIC = "/tf"
 TF_SCHEMA = "foxglove.FrameTransforms"
@@ -196,7 +249,7 @@ def wire_name(field_name: str, package: str) -> str:
 
 
 def channel(topic: str) -> Channel:
-    for c in CHANNELS + (MODES,):
+    for c in CHANNELS + (MODES,) + RECONSTRUCTION_CHANNELS:
         if c.topic == topic:
             return c
     raise KeyError(topic)
@@ -230,18 +283,30 @@ def custom_schema_bytes() -> bytes:
     return descriptor_pb2.FileDescriptorSet(file=[fdp]).SerializeToString()
 
 
+def _own_schema_bytes(chans: tuple[Channel, ...], proto_file: str) -> bytes:
+    from google.protobuf import descriptor_pb2
+
+    fdp = descriptor_pb2.FileDescriptorProto(name=proto_file, package=PACKAGE, syntax="proto3")
+    for ch in chans:
+        m = fdp.message_type.add(name=ch.message)
+        for name, number in ch.field_numbers.items():
+            m.field.add(name=name, number=number,
+                        type=descriptor_pb2.FieldDescriptorProto.TYPE_DOUBLE,
+                        label=descriptor_pb2.FieldDescriptorProto.LABEL_OPTIONAL)
+    return descriptor_pb2.FileDescriptorSet(file=[fdp]).SerializeToString()
+
+
 @lru_cache(maxsize=None)
 def modes_schema_bytes() -> bytes:
     """Serialized FileDescriptorSet of ``chuteviz/v2/modes.proto`` (``/chute/modes``)."""
-    from google.protobuf import descriptor_pb2
+    return _own_schema_bytes((MODES,), MODES_PROTO_FILE)
 
-    fdp = descriptor_pb2.FileDescriptorProto(name=MODES_PROTO_FILE, package=PACKAGE,
-                                             syntax="proto3")
-    m = fdp.message_type.add(name=MODES.message)
-    for name, number in MODES.field_numbers.items():
-        m.field.add(name=name, number=number, type=descriptor_pb2.FieldDescriptorProto.TYPE_DOUBLE,
-                    label=descriptor_pb2.FieldDescriptorProto.LABEL_OPTIONAL)
-    return descriptor_pb2.FileDescriptorSet(file=[fdp]).SerializeToString()
+
+@lru_cache(maxsize=None)
+def reconstruction_schema_bytes() -> bytes:
+    """Serialized FileDescriptorSet of ``chuteviz/v2/reconstruction.proto``
+    (``/chute/reconstruction`` and ``/chute/biases``)."""
+    return _own_schema_bytes(RECONSTRUCTION_CHANNELS, RECONSTRUCTION_PROTO_FILE)
 
 
 @lru_cache(maxsize=None)
@@ -276,6 +341,11 @@ def markdown_table() -> str:
                  "(`modes.mcap` of `chuteviz stability`) |")
     for f in MODES.fields:
         lines.append(f"| | | `{f.name}` | {f.unit} | {f.doc} |")
+    for ch in RECONSTRUCTION_CHANNELS:
+        lines.append(f"| `{ch.topic}` | `{ch.schema_name}` | `t_s` | s | "
+                     "time since release (`chuteviz reconstruct` logs only) |")
+        for f in ch.fields:
+            lines.append(f"| | | `{f.name}` | {f.unit} | {f.doc} |")
     lines.append(f"| `{TF_TOPIC}` | `{TF_SCHEMA}` | `{TF_PARENT}` → `cg`, `payload`, `canopy` "
                  "| m, - | translation (ENU) and rotation quaternion of each frame |")
     return "\n".join(lines)

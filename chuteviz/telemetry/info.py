@@ -43,6 +43,7 @@ class LogInfo:
     channels: tuple[ChannelInfo, ...]
     metadata: tuple[str, ...]
     attachments: tuple[str, ...]
+    reconstruction: str = ""  # the sources a reconstruction was made from; "" for a run
 
     def format(self) -> str:
         status = ("complete" if self.complete else
@@ -50,10 +51,13 @@ class LogInfo:
         lines = [
             f"{self.path}  ({self.size_bytes / 1e6:.2f} MB, {status})",
             f"  written by   {self.library or 'unknown'}  (schema {self.schema_package or '?'})",
+            *([f"  test         reconstructed from {self.reconstruction}"]
+              if self.reconstruction else []),
             f"  case         {self.case_name}: {self.case_description}",
             f"  equations    {self.equations}",
             f"  outcome      {self.termination or 'unknown (the run did not finish writing)'}",
-            f"  duration     {self.duration_s:.2f} s of simulated time from {self.epoch_utc}",
+            f"  duration     {self.duration_s:.2f} s of "
+            f"{'test' if self.reconstruction else 'simulated'} time from {self.epoch_utc}",
             f"  chunks       {self.chunks} ({', '.join(self.compression) or 'none'})"
             + (f", {self.damaged_chunks} damaged and skipped" if self.damaged_chunks else ""),
             "  channels",
@@ -94,4 +98,5 @@ def info(path: str | Path) -> LogInfo:
         termination=meta.get("run", {}).get("termination", "") if s.ended else "",
         duration_s=duration, chunks=s.chunks, damaged_chunks=s.bad_chunks,
         compression=tuple(sorted(s.compression)), channels=tuple(chans),
-        metadata=tuple(meta), attachments=tuple(s.attachments))
+        metadata=tuple(meta), attachments=tuple(s.attachments),
+        reconstruction=meta.get("reconstruction", {}).get("sources", ""))

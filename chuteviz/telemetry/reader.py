@@ -232,6 +232,27 @@ def read_mcap(path: str | Path) -> Trajectory:
                  "problems": list(s.problems), "damaged": s.damaged, "chunks": s.chunks,
                  "damaged_chunks": s.bad_chunks, "samples_lost": lost},
     }
+    if "reconstruction" in meta:
+        info["reconstruction"] = dict(meta["reconstruction"])
     if info["equations"] not in ("consistent", "as-published"):
         info["equations"] = case.equations
     return Trajectory(ordered, case, info["equations"], termination, solver, info)
+
+
+def read_reconstruction(path: str | Path) -> dict[str, np.ndarray] | None:
+    """The ``/chute/reconstruction`` and ``/chute/biases`` fields of a reconstruction log as
+    columns (``time_s`` and the fields' column names, SI: radians again), or None for a run
+    log."""
+    from chuteviz.telemetry.decoding import _decode_custom
+
+    s = scan(path)
+    wanted = {c.topic: c for c in chm.RECONSTRUCTION_CHANNELS}
+    chans = [c for c in s.channels.values() if c.topic in wanted]
+    if not chans:
+        return None
+    out = {}
+    for topic, data in _decode_custom(s, chans).items():
+        out.setdefault("time_s", data["t_s"])
+        for f in wanted[topic].fields:
+            out[f.column] = data[f.name] / f.scale
+    return out

@@ -61,10 +61,11 @@ class _Layout:
     trajectory columns, plus ``/tf``."""
 
     def __init__(self, channels=chm.CHANNELS, schema: bytes | None = None,
-                 columns=COLUMNS, tf: bool = True):
+                 columns=COLUMNS, tf: bool = True, schemas: tuple[bytes, ...] | None = None):
         index = {name: i for i, name in enumerate(columns)}
         self.channels = tuple(channels)
-        self.schema = chm.custom_schema_bytes() if schema is None else schema
+        one = chm.custom_schema_bytes() if schema is None else schema
+        self.schemas = tuple(schemas) if schemas is not None else (one,) * len(self.channels)
         self.n_custom = len(self.channels)
         self.tf_id = self.n_custom + 1 if tf else -1
         self.ch_ids = np.arange(1, self.n_custom + 1, dtype=np.int64)
@@ -94,6 +95,16 @@ class _Layout:
         """``/chute/modes`` alone, from blocks whose rows are ``t_s`` then the fields."""
         return cls((chm.MODES,), chm.modes_schema_bytes(),
                    ["time_s"] + [f.column for f in chm.MODES.fields], tf=False)
+
+    @classmethod
+    def reconstruction(cls) -> "_Layout":
+        """A run log plus ``/chute/reconstruction`` and ``/chute/biases``, from blocks whose
+        rows are the trajectory columns then those channels' fields."""
+        extra = chm.RECONSTRUCTION_CHANNELS
+        return cls(chm.CHANNELS + extra,
+                   columns=COLUMNS + tuple(f.column for c in extra for f in c.fields),
+                   schemas=(chm.custom_schema_bytes(),) * len(chm.CHANNELS)
+                   + (chm.reconstruction_schema_bytes(),) * len(extra))
 
 
 def _record(opcode: int, body: bytes) -> bytes:
@@ -193,10 +204,10 @@ class McapWriter:
         L = self._layout
         self._schemas = []
         self._channels = []
-        for i, ch in zip(L.ch_ids.tolist(), L.channels):
+        for i, ch, schema in zip(L.ch_ids.tolist(), L.channels, L.schemas):
             self._schemas.append(_record(Opcode.SCHEMA, struct.pack("<H", i)
                                          + _string(ch.schema_name) + _string("protobuf")
-                                         + struct.pack("<I", len(L.schema)) + L.schema))
+                                         + struct.pack("<I", len(schema)) + schema))
             units = ",".join(f"{f.name}={f.unit}" for f in ch.fields)
             self._channels.append(_record(Opcode.CHANNEL, struct.pack("<HH", i, i)
                                           + _string(ch.topic) + _string("protobuf")
@@ -381,6 +392,13 @@ class McapWriter:
         self._write(MAGIC)
 
 
+def _segments(t: np.ndarray, segment_s: float):
+    """(first, end) sample index pairs of consecutive ``segment_s`` spans of ``t``."""
+    edges = np.searchsorted(t, np.arange(t[0], t[-1] + segment_s, segment_s), side="left")
+    edges = np.unique(np.concatenate([[0], edges, [len(t)]]))
+    return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+
+
 def write_mcap(trajectory: Trajectory, path: str | Path, *, overwrite: bool = False,
                compression: str = "lz4", segment_s: float = 1.0) -> Path:
     """Write an existing trajectory to MCAP, in chunks of ``segment_s`` simulated seconds."""
@@ -388,13 +406,35 @@ def write_mcap(trajectory: Trajectory, path: str | Path, *, overwrite: bool = Fa
     info = dict(trajectory.metadata)
     writer.open(trajectory.case, info)
     data = np.vstack([trajectory[c] for c in COLUMNS])
-    t = trajectory["time_s"]
-    edges = np.searchsorted(t, np.arange(t[0], t[-1] + segment_s, segment_s), side="left")
-    edges = np.unique(np.concatenate([[0], edges, [len(t)]]))
     try:
-        for a, b in zip(edges[:-1], edges[1:]):
-            if b > a:
-                writer.write(SampleBlock(data[:, a:b]))
+        for a, b in _segments(trajectory["time_s"], segment_s):
+            writer.write(SampleBlock(data[:, a:b]))
+    except BaseException as e:
+        writer.close(trajectory, str(e))
+        raise
+    writer.close(trajectory, None)
+    return writer.path
+
+
+def write_reconstruction_mcap(trajectory: Trajectory, extra: Mapping[str, np.ndarray],
+                              about: Mapping[str, Any], path: str | Path, *,
+                              overwrite: bool = False, segment_s: float = 1.0) -> Path:
+    """Write a test's reconstruction as a chuteviz.v2 log: every run channel from the
+    trajectory's columns, ``/chute/reconstruction`` and ``/chute/biases`` from ``extra``
+    (by their fields' column names), and ``about`` as the ``reconstruction`` metadata
+    record (docs/telemetry.md)."""
+    fields = [f for c in chm.RECONSTRUCTION_CHANNELS for f in c.fields]
+    missing = [f.column for f in fields if f.column not in extra]
+    if missing:
+        raise ValueError(f"reconstruction columns missing: {missing}")
+    writer = McapWriter(path, overwrite=overwrite, _layout=_Layout.reconstruction())
+    writer.open(trajectory.case, dict(trajectory.metadata))
+    writer.add_metadata("reconstruction", about)
+    data = np.vstack([trajectory[c] for c in COLUMNS]
+                     + [np.asarray(extra[f.column], dtype=float) for f in fields])
+    try:
+        for a, b in _segments(trajectory["time_s"], segment_s):
+            writer.write_block(np.ascontiguousarray(data[:, a:b]))
     except BaseException as e:
         writer.close(trajectory, str(e))
         raise

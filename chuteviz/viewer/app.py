@@ -88,7 +88,33 @@ def load_runs(paths: Sequence[str | Path], *,
         raise empty[0]
     if skipped is not None:
         skipped += [f"{e} (left out)" for e in empty]
-    return trajs
+    return aligned_by_altitude(trajs)
+
+
+def is_test(traj: Trajectory) -> bool:
+    """Whether a trajectory is a test's reconstruction (``chuteviz reconstruct``)."""
+    return "reconstruction" in traj.metadata
+
+
+def aligned_by_altitude(trajs: Sequence[Trajectory]) -> list[Trajectory]:
+    """Tests shown beside simulated runs start at the time at which the first run's CG
+    passes the test's release altitude, so that the two are compared at the same altitude
+    (a test released below the run's release altitude, as most are). A test released
+    above it, or with no run to follow, keeps its own time from release."""
+    runs = [t for t in trajs if not is_test(t)]
+    if not runs:
+        return list(trajs)
+    h, t_run = runs[0]["altitude_m"], runs[0]["time_s"]
+    out = []
+    for t in trajs:
+        if is_test(t) and len(h) and h[-1] <= t["altitude_m"][0] < h[0]:
+            offset = float(t_run[int(np.argmax(h <= t["altitude_m"][0]))])
+            cols = dict(t.columns)
+            cols["time_s"] = cols["time_s"] + offset
+            t = dataclasses.replace(t, columns=cols,
+                                    metadata={**t.metadata, "time_offset_s": offset})
+        out.append(t)
+    return out
 
 
 @dataclass(frozen=True)
@@ -180,7 +206,8 @@ def scene(trajs: Sequence[Trajectory], recons: Sequence[Reconstruction] = ()) ->
     if not trajs:
         raise ChutevizError("nothing to view: give at least one .mcap log")
     cases = [t.case for t in trajs]
-    labels = naming.run_labels(cases)
+    labels = [f"{label} (test)" if is_test(t) else label
+              for label, t in zip(naming.run_labels(cases), trajs)]
     sweep = len(trajs) > COMPARE_MAX_RUNS
     if sweep:   # in the order of what differs, so the colour scale reads as the sweep
         keys = naming.differing_keys(cases)
