@@ -271,3 +271,50 @@ def test_a_reconstruction_log_is_read_as_a_run(tmp_path):
         assert r.returncode == 0, (cmd, r.stderr)
         if cmd[0] == "info":
             assert "reconstructed from s.csv (sha256 " + digest in r.stdout
+
+
+def test_the_swing_fit_recovers_an_analytic_damped_oscillation():
+    """oscillation.fit against x = A e^(-zeta w t) cos(w_d t): a free decay and the same
+    decay with 0.05 deg of white noise (a reconstruction's). References: the analytic
+    frequency and damping ratio. Tolerances: 1e-6 relative and 1e-6 noise-free (a damped
+    sinusoid, and its span means, obey AR(2) exactly), 0.1 % and 0.002 with noise (measured
+    5e-5 and 3e-5), and the stated 1-sigma covering the error at 3 sigma."""
+    f, zeta = 0.08, 0.05
+    wn = 2 * np.pi * f
+    t = np.arange(0.0, 200.0, 0.02)
+    x = 20.0 * np.exp(-zeta * wn * t) * np.cos(wn * np.sqrt(1 - zeta**2) * t)
+    from chuteviz.analysis import oscillation
+
+    got = oscillation.fit(t, x)
+    assert abs(got.frequency_hz / f - 1) < 1e-6 and abs(got.damping_ratio - zeta) < 1e-6
+    noisy = oscillation.fit(t, x + np.random.default_rng(1).normal(0.0, 0.05, len(t)))
+    assert abs(noisy.frequency_hz / f - 1) < 1e-3 and abs(noisy.damping_ratio - zeta) < 2e-3
+    assert abs(noisy.frequency_hz - f) < 3 * noisy.frequency_sigma_hz
+    assert abs(noisy.damping_ratio - zeta) < 3 * noisy.damping_sigma
+    steady = oscillation.fit(t, np.full(len(t), 3.0))
+    assert np.isnan(steady.frequency_hz)
+
+
+@pytest.mark.slow
+def test_a_near_vertical_release_finds_its_heading():
+    """droptest-ringsail from 10 km in light turbulence: released near the vertical, its
+    first 20 s hold too little horizontal acceleration for the alignment's heading (off by
+    95-135 deg on these two seeds before the heading search, and the filter then locked
+    into a tilt 15 deg off with a 2.4 m/s^2 accelerometer bias). The search must find it.
+    Reference: the run's tilt and payload position; tolerances issue 35's 0.5 deg RMS and
+    2 m RMS after 10 s."""
+    case = load_case("droptest-ringsail").with_overrides({
+        "initial.altitude_m": 10000.0, "wind.turbulence.intensity": "light",
+        "solver.output_rate_hz": 200.0})
+    traj = simulate(case)
+    for seed in (5, 16):
+        est = reconstruct(sensors.synthesize(reseeded(traj, seed), "mems"), SETTINGS)
+        assert "heading then searched" in est.alignment.how
+        t = est["time_s"]
+        late = t > 10.0
+        tilt = np.degrees(est["tilt_rad"] - np.interp(t, traj["time_s"], traj["tilt_rad"]))
+        assert np.sqrt(np.mean(tilt[late] ** 2)) < 0.5, seed
+        tr = truth(traj)
+        pos = np.column_stack([est["north_m"], est["east_m"], est["down_m"]]) - np.column_stack(
+            [np.interp(t, tr.time_s, tr.position_ned_m[:, k]) for k in range(3)])
+        assert np.sqrt(np.mean(np.sum(pos[late] ** 2, axis=1))) < 2.0, seed

@@ -4,9 +4,9 @@ reconstruction's angle against time).
 One method serves a free decay (a release at 20°) and a motion driven by turbulence: the
 second-order autoregression
 
-    x_k = a1 x_{k-1} + a2 x_{k-2} + e_k
+    x_k = a1 x_{k-1} + a2 x_{k-2} + c + e_k
 
-fitted by least squares to the angle resampled every ``dt`` seconds. A damped oscillation
+fitted by least squares to the angle averaged over spans of ``dt`` seconds. A damped oscillation
 obeys it exactly, and under white forcing its poles are the dominant mode's. The poles z of
 z² − a1 z − a2 map to s = ln z / dt, and ω_n = |s|, ζ = −Re(s) / |s|, f = ω_n / 2π. The
 1-sigma of f and ζ come from the regression's covariance through the Jacobian of that map.
@@ -47,19 +47,43 @@ def _mode(a: np.ndarray, dt: float):
     return wn / (2.0 * np.pi), -s.real / wn
 
 
-def fit(time_s: np.ndarray, angle: np.ndarray, dt: float = 0.2) -> Oscillation:
-    """The dominant mode of ``angle`` (any unit) over ``time_s`` [s], resampled every ``dt``
-    seconds (well under a swing period; the default suits periods of 2-60 s)."""
-    t = np.arange(time_s[0], time_s[-1], dt)
+def _resampled(time_s: np.ndarray, angle: np.ndarray, dt: float) -> tuple[np.ndarray, float]:
+    """Means of ``angle`` over consecutive ``dt`` spans (from its own sample rate): a
+    boxcar that leaves a sum of damped exponentials one of the same exponentials, so the
+    AR(2) model still holds, while white noise falls by the square root of the samples.
+    Returns the means and their spacing [s] (``dt`` to the nearest whole sample)."""
+    native = float(np.median(np.diff(time_s)))
+    t = np.arange(time_s[0], time_s[-1], native)
     x = np.interp(t, time_s, angle)
-    x = x - x.mean()
-    if len(x) < 10:
+    m = max(1, int(round(dt / native)))
+    n = len(x) // m
+    return x[: n * m].reshape(n, m).mean(axis=1), m * native
+
+
+def fit(time_s: np.ndarray, angle: np.ndarray, dt: float | None = None) -> Oscillation:
+    """The dominant mode of ``angle`` (any unit) over ``time_s`` [s].
+
+    The angle is averaged over spans of ``dt`` seconds; by default a first fit at 0.2 s
+    finds the frequency and the fit is made again at eight spans per period (between 0.05
+    and 5 s), where the regression is well conditioned: at many samples per period the
+    AR(2) poles crowd the unit circle and a little noise moves them far.
+    """
+    if dt is None:
+        first = fit(time_s, angle, 0.2)
+        if not np.isfinite(first.frequency_hz):
+            return first
+        dt = float(np.clip(1.0 / (8.0 * first.frequency_hz), 0.05, 5.0))
+    x, dt = _resampled(np.asarray(time_s, float), np.asarray(angle, float), dt)
+    if len(x) < 10 or not np.ptp(x) > 0:
         return Oscillation(np.nan, np.nan, np.nan, np.nan, len(x))
-    A = np.column_stack([x[1:-1], x[:-2]])
+    # x_k = a1 x_{k-1} + a2 x_{k-2} + c: the intercept takes the motion's mean (a trim
+    # angle, a cone), which subtracting the sample mean would leave in the regression
+    A = np.column_stack([x[1:-1], x[:-2], np.ones(len(x) - 2)])
     y = x[2:]
-    a, *_ = np.linalg.lstsq(A, y, rcond=None)
-    resid = y - A @ a
-    cov = np.linalg.inv(A.T @ A) * (resid @ resid) / max(len(y) - 2, 1)
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    resid = y - A @ coef
+    cov = (np.linalg.pinv(A.T @ A) * (resid @ resid) / max(len(y) - 3, 1))[:2, :2]
+    a = coef[:2]
     f, zeta = _mode(a, dt)
     if not np.isfinite(f):
         return Oscillation(np.nan, np.nan, np.nan, np.nan, len(x))

@@ -519,7 +519,7 @@ def cmd_reconstruct(args) -> int:
         print(f"warning: {f.message}", file=sys.stderr)
     est = rc.reconstruct(log, rc.Settings(**settings))
     ev = est.events
-    name = log.name + " (reconstructed)"
+    name = log.name + ", reconstructed"
     if as_log:
         from chuteviz.telemetry import write_reconstruction_mcap
 

@@ -7,8 +7,8 @@
   ΔR(t), and between GPS fixes the velocity change less gravity's, Δv − g Δt, equals R₀
   ∫ΔR f dt. Wahba's problem over those pairs gives R₀, solved by
   :meth:`scipy.spatial.transform.Rotation.align_vectors`. The vertical comes from gravity,
-  the heading from the horizontal accelerations of the swing; its uncertainty is the fixes'
-  velocity noise over the horizontal signal.
+  the heading from the horizontal accelerations of the swing; its uncertainty is the fit's
+  horizontal residuals over the horizontal signal.
 * **Without either**: level from the mean specific force over the first 0.5 s (right only
   in a steady descent: on a swing it reads along the riser) and the heading unknown.
 """
@@ -78,10 +78,14 @@ def from_gps(t, gyro, accel, gps_t, gps_v, gravity: float, start_s: float,
     b = np.diff(gv, axis=0) - np.outer(np.diff(gt), [0.0, 0.0, gravity])
     keep = np.linalg.norm(u, axis=1) > 0
     r, _ = Rotation.align_vectors(b[keep], u[keep])
-    horiz = np.linalg.norm(b[keep][:, :2], axis=1)
+    # the heading's 1-sigma: the fit's horizontal residuals over the horizontal signal, as
+    # if the residuals were one error throughout (they are mostly the gyro bias's drift
+    # tilting the gravity-sized vectors, the same error in every pair)
+    resid = b[keep] - r.apply(u[keep])
+    signal = np.sqrt(np.mean(np.sum(b[keep][:, :2] ** 2, axis=1)))
+    spread = np.sqrt(np.mean(np.sum(resid[:, :2] ** 2, axis=1)))
+    heading_sigma = min(spread / signal if signal > 0 else np.inf, UNKNOWN_HEADING)
     noise = np.sqrt(2.0) * gps_vel_sigma
-    signal = np.sqrt(np.sum(horiz**2))
-    heading_sigma = min(noise / signal if signal > 0 else np.inf, UNKNOWN_HEADING)
     vertical = np.sqrt(np.sum(b[keep][:, 2] ** 2))
     tilt_sigma = np.hypot(noise / vertical, gyro_bias * WINDOW_S / 2)
     heading_sigma = float(np.hypot(heading_sigma, gyro_bias * WINDOW_S / 2))

@@ -14,8 +14,10 @@ reconstruction log").
   angles are the symmetry axis' (heading 0, :class:`~chuteviz.reconstruction.Estimate`).
 * **Wind** (horizontal, at the canopy): the drift assumption. A parachute system's CG
   follows the air with a lag of a few seconds, so its horizontal velocity averaged over
-  :data:`WIND_WINDOW_S` (about a swing period) is the wind; the scatter about that average
-  is its 1-sigma with the velocity's. The vertical wind is taken as zero. Without GPS
+  :data:`WIND_WINDOW_S` (about a swing period) is the wind, over the samples where the CG
+  is not accelerating (:data:`DRIFT_ACCELERATION_M_S2`: not in the opening's deceleration,
+  where the nearest drifting window's wind is held); the scatter about that average is its
+  1-sigma with the velocity's. The vertical wind is taken as zero. Without GPS
   the horizontal motion is not observed and every air-relative column is NaN.
 * **Air-relative columns** (airspeed, alpha_tot, q, Mach, Reynolds, the resonance
   frequencies, the shedding phase and the air path) follow from that wind and the case's
@@ -54,6 +56,9 @@ from chuteviz.simulation.trajectory import COLUMNS, Trajectory
 
 #: the window [s] over which the CG's horizontal velocity is averaged into the wind
 WIND_WINDOW_S = 10.0
+#: the drift assumption holds where the CG's horizontal acceleration, averaged over the
+#: window, is below this [m/s^2] (not in an opening's deceleration)
+DRIFT_ACCELERATION_M_S2 = 0.3
 #: a payload within this height [m] of the ground (or twice its 1-sigma) has landed
 LANDED_M = 1.0
 _ENU_FROM_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -74,10 +79,22 @@ def _body_from_ned(pitch_rad: np.ndarray, yaw_rad: np.ndarray) -> np.ndarray:
 
 
 def _wind(t, v_cg_ne, sigma_v_ne):
-    """The drift estimate of the horizontal wind and its 1-sigma (module docstring)."""
+    """The drift estimate of the horizontal wind and its 1-sigma (module docstring): the
+    mean over the window of the samples at which the CG's horizontal acceleration is below
+    :data:`DRIFT_ACCELERATION_M_S2`, held from the nearest such window elsewhere."""
     rate = 1.0 / float(np.median(np.diff(t)))
     size = max(1, int(round(WIND_WINDOW_S * rate)))
-    w = uniform_filter1d(v_cg_ne, size, axis=0, mode="nearest")
+    mean_accel = uniform_filter1d(np.gradient(v_cg_ne, t, axis=0), size, axis=0,
+                                  mode="nearest")
+    drifting = (np.linalg.norm(mean_accel, axis=1) < DRIFT_ACCELERATION_M_S2).astype(float)
+    share = uniform_filter1d(drifting, size, mode="nearest")
+    good = share > 0.5
+    if not good.any():
+        nan = np.full_like(v_cg_ne, np.nan)
+        return nan, nan
+    w = uniform_filter1d(v_cg_ne * drifting[:, None], size, axis=0, mode="nearest")
+    w = w / np.maximum(share, 1e-9)[:, None]
+    w = np.column_stack([np.interp(t, t[good], w[good, k]) for k in range(2)])
     scatter = np.sqrt(uniform_filter1d((v_cg_ne - w) ** 2, size, axis=0, mode="nearest"))
     return w, np.hypot(scatter, sigma_v_ne)
 
@@ -116,7 +133,12 @@ def as_run(est: Estimate, case: Case) -> tuple[Trajectory, dict[str, np.ndarray]
     cg = payload + l_p[:, None] * axis
     i_tot = mass.total_inertia(pl.mass_kg, pl.inertia_kg_m2, cv.structural_mass_kg,
                                cv.structural_inertia_kg_m2, m_app, l_p, l_c)
-    v_cg, v_can, v_pay = (np.gradient(p, t, axis=0) for p in (cg, canopy, payload))
+    # velocities: the filter's at the IMU point plus the rate of the (smooth) offsets from it
+    v_imu = np.column_stack([c["velocity_north_m_s"], c["velocity_east_m_s"],
+                             c["velocity_down_m_s"]])[keep]
+    imu = imu[keep]
+    v_cg, v_can, v_pay = (v_imu + np.gradient(p - imu, t, axis=0)
+                          for p in (cg, canopy, payload))
 
     observed = "gps_position" in est.used and est.used["gps_position"] > 0
     sig_v_ne = np.column_stack([sig["sigma_velocity_north_m_s"],

@@ -41,6 +41,10 @@ SATURATED_EXCESS = 10.0
 #: the accelerometer bias wanders by its whole prior 1-sigma in about this time [s]: what a
 #: swing says about it (the one way to tell a horizontal bias from a tilt) is kept that long
 ACCEL_BIAS_MEMORY_S = 400.0
+#: an aligned heading less certain than this [rad] is searched for (``_search_heading``)
+HEADING_SEARCH_RAD = np.radians(15.0)
+HEADING_CANDIDATES = 12
+HEADING_SEARCH_S = 60.0
 
 
 @dataclass(frozen=True)
@@ -159,8 +163,6 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
     C = mounting(log.imu_mounting_euler_zyx_deg)
     lever = C.T @ np.asarray(log.imu_position_m, float)     # IMU from the antenna, IMU axes
     al = _align(t, gyro, accel, ev, tracks, grade, gravity)
-    if al.heading_sigma_rad >= alignment.UNKNOWN_HEADING:
-        unobserved.append("heading (no GPS velocity with horizontal accelerations)")
     # the run from release on
     run = t >= start
     t, gyro, accel, sat_g, sat_a = t[run], gyro[run], accel[run], sat_g[run], sat_a[run]
@@ -196,8 +198,13 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
         unobserved.append("barometric altitude (no barometer)")
     packed = _pack(meas, epochs, settings.epoch_hz)
     noise = _noise(grade, gyro, gravity, P0, settings, tracks.gps_t is not None)
+    if tracks.gps_t is not None and al.heading_sigma_rad > HEADING_SEARCH_RAD:
+        al = _search_heading(al, t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity,
+                             lever, every, packed, settings)
+    if al.heading_sigma_rad >= alignment.UNKNOWN_HEADING:
+        unobserved.append("heading (no GPS velocity with horizontal accelerations)")
     for _ in range(settings.passes):
-        X, Pp, Pm, Phi, dX, used, rejected = kn.forward(
+        X, Pp, Pm, Phi, dX, used, rejected, _nis = kn.forward(
             t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, lever, every, *packed,
             settings.gate_sigma)
         Xs, Ps = kn.smooth(X, Pp, Pm, Phi, dX)
@@ -220,6 +227,45 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
                     settings, source=log.source, ground_height_m=tracks.ground_m,
                     imu_mounting_euler_zyx_deg=tuple(log.imu_mounting_euler_zyx_deg),
                     imu_position_m=tuple(log.imu_position_m))
+
+
+def _search_heading(al, t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, lever,
+                    every, packed, settings):
+    """The heading at release, where the alignment could not tell it (a near-vertical
+    release, little horizontal acceleration): the filter is run over the first
+    :data:`HEADING_SEARCH_S` from each of :data:`HEADING_CANDIDATES` headings about the
+    aligned one, and the start whose GPS innovations are the most likely (the least sum
+    of normalised innovations squared) is kept, with a heading 1-sigma of half their
+    spacing. ``x0`` and ``P0`` are set to it in place; returns the new alignment."""
+    n = min(len(t), int(np.searchsorted(t, t[0] + HEADING_SEARCH_S)) + 1)
+    n_epochs = (n - 1) // every + 1
+    m_epoch = packed[0]
+    inside = m_epoch < n_epochs
+    sub = tuple(a[inside] for a in packed)
+    spacing = 2.0 * np.pi / HEADING_CANDIDATES
+    R0 = al.imu_to_ned
+    Sg = np.diag([al.tilt_sigma_rad**2, al.tilt_sigma_rad**2, (0.5 * spacing) ** 2])
+    best = None
+    for k in range(HEADING_CANDIDATES):
+        Rk = Rotation.from_rotvec([0.0, 0.0, k * spacing]).as_matrix() @ R0
+        q = Rotation.from_matrix(Rk).as_quat()
+        xk = x0.copy()
+        xk[6:10] = [q[3], q[0], q[1], q[2]]
+        Pk = P0.copy()
+        Pk[6:9, 6:9] = Rk.T @ Sg @ Rk
+        *_, nis = kn.forward(t[:n], gyro[:n], accel[:n], sat_g[:n], sat_a[:n], xk, Pk, noise,
+                             gravity, lever, every, *sub, settings.gate_sigma)
+        score = float(nis[kn.GPS_POSITION] + nis[kn.GPS_VELOCITY])
+        if best is None or score < best[0]:
+            best = (score, k, Rk, xk, Pk)
+    _, k, Rk, xk, Pk = best
+    x0[:], P0[:, :] = xk, Pk
+    turn = np.degrees(k * spacing)
+    return alignment.Alignment(
+        al.time_s, Rk, al.tilt_sigma_rad, 0.5 * spacing,
+        f"{al.how}; heading then searched: {HEADING_CANDIDATES} starts "
+        f"{np.degrees(spacing):.0f} deg apart over the first {HEADING_SEARCH_S:.0f} s, the "
+        f"best {turn:.0f} deg from the aligned one")
 
 
 @dataclass(frozen=True)

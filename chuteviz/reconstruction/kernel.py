@@ -106,17 +106,18 @@ def _inject(x, dx):
 @njit(cache=True)
 def _scalar_update(P, dx, h, innov, r, gate):
     """One scalar measurement: innovation ``innov`` (measured minus predicted from the
-    nominal state), row ``h``, variance ``r``. Returns whether it was used."""
+    nominal state), row ``h``, variance ``r``. Returns whether it was used, and its
+    normalised innovation squared (the gate's square for one gated out)."""
     ph = P @ h
     s = h @ ph + r
     nu = innov - h @ dx
     if nu * nu > gate * gate * s:
-        return False
+        return False, gate * gate
     k = ph / s
     dx += k * nu
     ikh = np.eye(N) - np.outer(k, h)
     P[:, :] = ikh @ P @ ikh.T + r * np.outer(k, k)
-    return True
+    return True, nu * nu / s
 
 
 @njit(cache=True)
@@ -152,6 +153,9 @@ def forward(t, gyro, accel, sat_gyro, sat_accel, x0, P0, noise, gravity, lever, 
         the transition to the next epoch, the correction its updates made.
     used, rejected : (4,) int arrays
         Measurement components used and gated out, by kind.
+    nis : (4,)
+        The sum of their normalised innovations squared, by kind (a gated-out one counts
+        the gate's square): how well a start explains the measurements.
     """
     n = len(t)
     n_epochs = (n - 1) // epoch_every + 1
@@ -162,6 +166,7 @@ def forward(t, gyro, accel, sat_gyro, sat_accel, x0, P0, noise, gravity, lever, 
     dX = np.zeros((n_epochs, N))
     used = np.zeros(4, np.int64)
     rejected = np.zeros(4, np.int64)
+    nis = np.zeros(4)
     x = x0.copy()
     P = P0.copy()
     g = np.array([0.0, 0.0, gravity])
@@ -241,7 +246,9 @@ def forward(t, gyro, accel, sat_gyro, sat_accel, x0, P0, noise, gravity, lever, 
                     h[IV + c] = 1.0
                 # a pseudo-measurement is an assumption, never an outlier
                 g_j = np.inf if kind == LEVEL_VELOCITY else gate
-                if _scalar_update(P, dx, h, m_value[j, c] - pred, r, g_j):
+                ok, z2 = _scalar_update(P, dx, h, m_value[j, c] - pred, r, g_j)
+                nis[kind] += z2
+                if ok:
                     used[kind] += 1
                 else:
                     rejected[kind] += 1
@@ -255,7 +262,7 @@ def forward(t, gyro, accel, sat_gyro, sat_accel, x0, P0, noise, gravity, lever, 
         P_post[e] = P
         dX[e] = dx
     Phi[n_epochs - 1] = np.eye(N)
-    return X, P_post, P_prior, Phi, dX, used, rejected
+    return X, P_post, P_prior, Phi, dX, used, rejected, nis
 
 
 @njit(cache=True)

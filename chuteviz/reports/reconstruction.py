@@ -18,6 +18,8 @@ COLUMNS = {
     "altitude_m": ("altitude_m", 1.0),
     "pitch_deg": ("pitch_rad", DEG),
     "yaw_deg": ("yaw_rad", DEG),
+    "sigma_pitch_deg": ("sigma_pitch_rad", DEG),
+    "sigma_yaw_deg": ("sigma_yaw_rad", DEG),
     "pitch_rate_deg_s": ("pitch_rate_rad_s", DEG),
     "yaw_rate_deg_s": ("yaw_rate_rad_s", DEG),
     "tilt_deg": ("tilt_rad", DEG),
