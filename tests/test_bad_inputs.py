@@ -19,10 +19,10 @@ def folder(tmp_path_factory):
     return d, bad_inputs.inputs(d)
 
 
-@pytest.mark.parametrize("k", range(44))
+@pytest.mark.parametrize("k", range(46))
 def test_bad_input_is_one_line(folder, k):
     d, cases = folder
-    assert len(cases) == 44
+    assert len(cases) == 46
     cat, argv, words = cases[k]
     code, err = bad_inputs.run_one(argv)
     assert bad_inputs.judge(code, err, words) == "one-line", (cat, argv, code, err)

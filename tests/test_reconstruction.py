@@ -213,35 +213,46 @@ def test_reconstruct_writes_an_overlay_that_view_reads(tmp_path):
     assert r.returncode == 0, r.stderr
 
 
-def test_a_reconstruction_log_is_read_as_a_run(tmp_path):
+CLI = [sys.executable, "-m", "chuteviz"]
+
+
+@pytest.fixture(scope="module")
+def windy_test(tmp_path_factory):
+    """A run of the baseline from 600 m at 10 deg in a constant 4 m/s east, -2 m/s north
+    wind, its mems sensors as a CSV, and their reconstruction as a log (the CLI's way)."""
+    d = tmp_path_factory.mktemp("windy")
+    sets = ["--set", "initial.altitude_m=600", "--set", "initial.pitch_deg=10",
+            "--set", "wind.altitude_m=[0, 5000]", "--set", "wind.east_m_s=[4, 4]",
+            "--set", "wind.north_m_s=[-2, -2]"]
+    s, run, out = d / "s.csv", d / "run.mcap", d / "recon.mcap"
+    r = subprocess.run([*CLI, "simulate", "baseline", *sets, "--sensors", "mems",
+                        "--sensors-csv", s, "-o", run], capture_output=True, text=True,
+                       cwd=REPO, timeout=600)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([*CLI, "reconstruct", s, "-o", out], capture_output=True, text=True,
+                       cwd=REPO, timeout=600)
+    assert r.returncode == 2 and "--case" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
+    r = subprocess.run([*CLI, "reconstruct", s, "--case", "baseline", "-o", out],
+                       capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return s, run, out
+
+
+def test_a_reconstruction_log_is_read_as_a_run(windy_test, tmp_path):
     """``-o recon.mcap --case``: a chuteviz.v2 log that read_mcap, info, export, resonance
-    and view take as a run. Reference: the simulated run's own log. Tolerances: the tilt
-    within 0.5 deg RMS and the CG within 2 m RMS after 10 s (issue 35's targets; measured
-    0.27 deg and 0.4 m); the drift wind within 0.3 m/s RMS of the run's constant 4 m/s east,
-    -2 m/s north after 20 s (measured 0.05 m/s); the apparent mass, computed from the
-    case at the reconstructed density, within 0.5 % of the kernel's; the pitch inside its
-    stated 2-sigma at 90 % of the epochs or more; the sources' SHA-256 as hashlib gives it."""
+    and view take as a run (without --case, a .mcap is refused, exit 2, nothing written).
+    Reference: the simulated run's own log. Tolerances: the tilt within 0.5 deg RMS and the
+    CG within 2 m RMS after 10 s (issue 35's targets; measured 0.27 deg and 0.4 m); the
+    drift wind within 0.3 m/s RMS of the run's constant 4 m/s east, -2 m/s north after 20 s
+    (measured 0.05 m/s); the apparent mass, computed from the case at the reconstructed
+    density, within 0.5 % of the kernel's; the pitch inside its stated 2-sigma at 90 % of
+    the epochs or more; the sources' SHA-256 as hashlib gives it."""
     import hashlib
 
     from chuteviz.telemetry import read_mcap, read_reconstruction
 
-    sets = ["--set", "initial.altitude_m=600", "--set", "initial.pitch_deg=10",
-            "--set", "wind.altitude_m=[0, 5000]", "--set", "wind.east_m_s=[4, 4]",
-            "--set", "wind.north_m_s=[-2, -2]"]
-    s, run = tmp_path / "s.csv", tmp_path / "run.mcap"
-    cli = [sys.executable, "-m", "chuteviz"]
-    r = subprocess.run([*cli, "simulate", "baseline", *sets, "--sensors", "mems",
-                        "--sensors-csv", s, "-o", run], capture_output=True, text=True,
-                       cwd=REPO, timeout=600)
-    assert r.returncode == 0, r.stderr
-    out = tmp_path / "recon.mcap"
-    r = subprocess.run([*cli, "reconstruct", s, "-o", out], capture_output=True, text=True,
-                       cwd=REPO, timeout=600)
-    assert r.returncode == 2 and "--case" in r.stderr and "Traceback" not in r.stderr
-    assert not out.exists()
-    r = subprocess.run([*cli, "reconstruct", s, "--case", "baseline", "-o", out],
-                       capture_output=True, text=True, cwd=REPO, timeout=600)
-    assert r.returncode == 0, r.stderr
+    s, run, out = windy_test
     sim, rec = read_mcap(run), read_mcap(out)
     assert rec.termination == "impact" and rec.metadata["reconstruction"]["not_observed"] == "none"
     t = rec["time_s"]
@@ -267,7 +278,7 @@ def test_a_reconstruction_log_is_read_as_a_run(tmp_path):
     for cmd in (["info", out], ["export", out, "-o", tmp_path / "recon.parquet"],
                 ["resonance", out, "-o", tmp_path / "res"],
                 ["view", run, out, "-o", tmp_path / "both.rrd"]):
-        r = subprocess.run([*cli, *cmd], capture_output=True, text=True, cwd=REPO, timeout=600)
+        r = subprocess.run([*CLI, *cmd], capture_output=True, text=True, cwd=REPO, timeout=600)
         assert r.returncode == 0, (cmd, r.stderr)
         if cmd[0] == "info":
             assert "reconstructed from s.csv (sha256 " + digest in r.stdout
@@ -318,3 +329,39 @@ def test_a_near_vertical_release_finds_its_heading():
         pos = np.column_stack([est["north_m"], est["east_m"], est["down_m"]]) - np.column_stack(
             [np.interp(t, tr.time_s, tr.position_ned_m[:, k]) for k in range(3)])
         assert np.sqrt(np.mean(np.sum(pos[late] ** 2, axis=1))) < 2.0, seed
+
+
+def test_compare_reports_the_test_against_the_run_within_its_uncertainty(windy_test, tmp_path):
+    """``chuteviz compare recon.mcap run.mcap``: per band, the test's tilt RMS within twice
+    its stated 1-sigma of the run's (the truth), and where both swings were fitted, the
+    frequency within 2 % and the damping ratio within 0.03 (issue 35's targets). Reference:
+    the run the sensors were simulated on. Bad --bands: one line, exit 2."""
+    import csv
+
+    _, run, out = windy_test
+    d = tmp_path / "cmp"
+    r = subprocess.run([*CLI, "compare", out, run, "-o", d, "--bands", "600,400,200,0"],
+                       capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert (d / "report.md").read_text().count("## 0.") == 3 and (d / "tilt.png").is_file()
+    rows = list(csv.DictReader(open(d / "bands.csv")))
+    got = {(row["log"], row["top_m"], row["quantity"]): row for row in rows}
+    tops = sorted({row["top_m"] for row in rows})
+    assert len(tops) == 3
+    fitted = 0
+    for top in tops:
+        test = {q: got[("recon (test)", top, q)] for q in ("tilt_rms_rad", "frequency_hz",
+                                                           "damping_ratio")}
+        model = {q: got[("run", top, q)] for q in test}
+        tilt, sigma = float(test["tilt_rms_rad"]["value"]), float(test["tilt_rms_rad"]["sigma"])
+        assert abs(tilt - float(model["tilt_rms_rad"]["value"])) <= 2 * sigma
+        f_t, f_m = float(test["frequency_hz"]["value"]), float(model["frequency_hz"]["value"])
+        if np.isfinite(f_t) and np.isfinite(f_m):
+            fitted += 1
+            assert abs(f_t / f_m - 1) < 0.02
+            assert abs(float(test["damping_ratio"]["value"])
+                       - float(model["damping_ratio"]["value"])) < 0.03
+    assert fitted >= 1
+    r = subprocess.run([*CLI, "compare", out, run, "-o", tmp_path / "bad", "--bands", "6OO,0"],
+                       capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert r.returncode == 2 and "--bands" in r.stderr and "Traceback" not in r.stderr

@@ -556,6 +556,45 @@ def cmd_reconstruct(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    from pathlib import Path
+
+    from chuteviz.analysis.comparison import QUANTITIES, compare
+    from chuteviz.overwrite import claim_folder
+    from chuteviz.reports import comparison as report
+    from chuteviz.telemetry import read_mcap, read_reconstruction
+
+    claim_folder(args.output, report.OUTPUT_FILES, overwrite=args.force)
+    bands = None
+    if args.bands:
+        try:
+            bands = [float(v) for v in args.bands.split(",")]
+        except ValueError:
+            raise ChutevizError(f"--bands {args.bands}: give altitudes in metres separated by "
+                                "commas, e.g. 3000,2000,1000,0") from None
+        if len(set(bands)) < 2:
+            raise ChutevizError(f"--bands {args.bands}: give at least two altitudes")
+    logs = [read_mcap(f) for f in args.files]
+    sigmas = [read_reconstruction(f) for f in args.files]
+    names = [Path(f).stem + (" (test)" if s is not None else "")
+             for f, s in zip(args.files, sigmas)]
+    comp = compare(logs, names, sigmas, bands)
+    files = report.write_outputs(comp, logs, sigmas, args.output, sources=args.files,
+                                 overwrite=args.force)
+    width = max(len(n) for n in names)
+    for b, (top, bottom) in enumerate(comp.bands):
+        print(f"{top / 1e3:.2f}-{bottom / 1e3:.2f} km (swing fitted to "
+              f"{comp.motions[0][b].axis})")
+        for k, name in enumerate(names):
+            vals = comp.motions[k][b].values
+            cells = [report._text(vals[q], *report.SHOWN[q][2:]) for q in QUANTITIES]
+            print(f"  {name:<{width}}  tilt RMS {cells[0]} deg, max {cells[1]} deg; "
+                  f"f {cells[2]} Hz, zeta {cells[3]}; coning {cells[4]}")
+    print(f"wrote {len(files)} files to {args.output} (report.md, bands.csv"
+          + (", 2 figures)" if "tilt" in files else "; no figures without matplotlib)"))
+    return 0
+
+
 def cmd_export(args) -> int:
     from chuteviz.telemetry import export, info
 
@@ -717,6 +756,21 @@ def _add_export(sub) -> None:
     p.set_defaults(func=cmd_export)
 
 
+def _add_compare(sub) -> None:
+    p = sub.add_parser("compare", help="a test against the model: the motion of each log per "
+                                       "altitude band, with its uncertainty")
+    p.add_argument("files", nargs="+", metavar="LOG.mcap",
+                   help="chuteviz logs, the test's reconstruction first (chuteviz "
+                        "reconstruct -o recon.mcap), then runs")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="folder for report.md, bands.csv and the figures")
+    p.add_argument("--bands", metavar="ALTITUDES",
+                   help="band edges, CG altitude in metres, e.g. 3000,2000,1000,0 (default: "
+                        "4 equal bands over the altitudes every log covers)")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.set_defaults(func=cmd_compare)
+
+
 def _add_sensors(sub) -> None:
     p = sub.add_parser("sensors", help="read a drop test's sensor log (IMU, barometer, GPS) "
                                        "and report its streams, rates, gaps and saturation")
@@ -767,6 +821,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_export(sub)
     _add_sensors(sub)
     _add_reconstruct(sub)
+    _add_compare(sub)
     return parser
 
 
