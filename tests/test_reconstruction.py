@@ -365,3 +365,42 @@ def test_compare_reports_the_test_against_the_run_within_its_uncertainty(windy_t
     r = subprocess.run([*CLI, "compare", out, run, "-o", tmp_path / "bad", "--bands", "6OO,0"],
                        capture_output=True, text=True, cwd=REPO, timeout=600)
     assert r.returncode == 2 and "--bands" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_spinning_payload_keeps_its_tilt_and_reports_its_spin(tmp_path):
+    """A 5-DOF run gives no spin, so the IMU is turned here about the symmetry axis at
+    200 deg/s (the spin measured under the drogue of a real rocket's descent,
+    docs/reconstruction.md): its readings are the run's rotated into the spinning axes,
+    plus the spin on the gyro (the IMU on the axis: no centripetal term). Error-free
+    sensors, with GPS and without. References: the run's tilt, and the spin rate given.
+    Tolerances: the tilt within 0.1 deg RMS after 2 s with GPS, 1 deg without (measured
+    0.005 and 0.25), its stated 1-sigma under 2 deg, the spin within 0.5 deg/s, and the
+    unobserved heading's 1-sigma under half a turn."""
+    import dataclasses as dc
+
+    traj = simulate(load_case("baseline").with_overrides(
+        {"initial.altitude_m": 400.0, "initial.pitch_deg": 15.0,
+         "solver.output_rate_hz": 200.0}))
+    log = sensors.synthesize(traj, sensors.load_grade(clean_grade(tmp_path)))
+    spin = np.radians(200.0)
+    streams = {k: dict(v) for k, v in log.streams.items()}
+    for stream in ("gyro", "accel"):
+        t = streams[stream]["time_s"]
+        v = log.vector(stream)
+        turned = Rotation.from_rotvec(np.outer(-spin * t, [0.0, 0.0, 1.0])).apply(v)
+        if stream == "gyro":
+            turned[:, 2] += spin
+        for i, c in enumerate(sensors.STREAMS[stream]):
+            streams[stream][c] = turned[:, i]
+    for gps in (True, False):
+        kept = {k: v for k, v in streams.items() if gps or k != "gps"}
+        est = reconstruct(dc.replace(log, streams=kept), SETTINGS)
+        t = est["time_s"]
+        late = t > 2.0
+        tilt = np.degrees(est["tilt_rad"] - np.interp(t, traj["time_s"], traj["tilt_rad"]))
+        # the heading about the spinning axis: unobserved without GPS, its 1-sigma must
+        # stay a rotation's (under a half turn)
+        assert np.max(est["sigma_attitude_z_rad"]) < np.pi, gps
+        assert np.sqrt(np.mean(tilt[late] ** 2)) < (0.1 if gps else 1.0), gps
+        assert np.median(est["sigma_tilt_rad"][late]) < np.radians(2.0), gps
+        assert abs(np.degrees(np.median(est["spin_rate_rad_s"][late])) - 200.0) < 0.5

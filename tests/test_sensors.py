@@ -505,3 +505,30 @@ def test_the_logger_example_reads_back_through_its_mapping(tmp_path):
         assert np.allclose(log.streams[stream]["time_s"], truth_log.streams[stream]["time_s"],
                            rtol=0, atol=5e-10)
         assert np.allclose(log.vector(stream), truth_log.vector(stream), rtol=0, atol=atol)
+
+
+def test_one_mapping_reads_a_logger_that_writes_a_file_per_sensor(tmp_path):
+    """A CATS-style logger: imu.csv and baro.csv, one mapping naming both. Each file gives
+    the sensors whose columns it has; a file with some of a sensor's columns, or none of any
+    sensor's, is one line naming the column. Reference: the values written (deg/s to rad/s
+    by pi/180 exactly)."""
+    from chuteviz.errors import DataFileError
+    from chuteviz.sensors.log import merge
+
+    (tmp_path / "imu.csv").write_text("ts,id,Ax,Ay,Az,Gx,Gy,Gz\n0.00,IMU0,0,0,9.8,1,2,3\n"
+                                      "0.01,IMU0,0,0,9.8,1,2,3\n0.02,IMU0,0,0,9.8,1,2,3\n")
+    (tmp_path / "baro.csv").write_text("ts,id,T,P\n0.00,BARO0,20,99000\n0.01,BARO0,20,98990\n")
+    (tmp_path / "map.toml").write_text(
+        '[time]\ncolumn = "ts"\nunit = "s"\n[accel]\ncolumns = ["Ax", "Ay", "Az"]\n'
+        'unit = "m/s2"\n[gyro]\ncolumns = ["Gx", "Gy", "Gz"]\nunit = "deg/s"\n'
+        '[pressure]\ncolumn = "P"\nunit = "Pa"\n')
+    log = merge(sensors.read_sensor_log(tmp_path / f, tmp_path / "map.toml")
+                for f in ("imu.csv", "baro.csv"))
+    assert set(log.streams) == {"accel", "gyro", "baro"}
+    assert np.array_equal(log.streams["baro"]["pressure_pa"], [99000.0, 98990.0])
+    assert np.allclose(log.streams["gyro"]["gyro_z_rad_s"], np.radians(3.0), rtol=1e-15)
+    (tmp_path / "half.csv").write_text("ts,Ax,Ay\n0,1,2\n")
+    (tmp_path / "other.csv").write_text("ts,volts\n0,3.7\n")
+    for name, words in (("half.csv", "no column 'Az'"), ("other.csv", "none of the sensor")):
+        with pytest.raises(DataFileError, match=words):
+            sensors.read_sensor_log(tmp_path / name, tmp_path / "map.toml")

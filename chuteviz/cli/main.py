@@ -456,10 +456,9 @@ def cmd_info(args) -> int:
 def cmd_sensors(args) -> int:
     from chuteviz import sensors
 
-    args.files = [args.file]
     log = _sensor_logs(args)
     t0, t1 = log.span_s()
-    print(f"{args.file}: {log.name}")
+    print(f"{' + '.join(map(str, args.files))}: {log.name}")
     if log.source:
         print(f"  source                  {log.source}")
     print(f"  span                    {t0:.3f} to {t1:.3f} s ({t1 - t0:.1f} s)")
@@ -549,6 +548,8 @@ def cmd_reconstruct(args) -> int:
           f"{np.degrees(np.median(est['sigma_tilt_rad'])):.2f} deg")
     for u in est.unobserved:
         print(f"  not observed            {u}")
+    for n in est.notes:
+        print(f"  note                    {n}")
     if as_log:
         print(f"  descent                 {traj.termination}, {traj['time_s'][-1]:.1f} s "
               f"from release; wind by drift (docs/reconstruction.md)")
@@ -774,9 +775,12 @@ def _add_compare(sub) -> None:
 def _add_sensors(sub) -> None:
     p = sub.add_parser("sensors", help="read a drop test's sensor log (IMU, barometer, GPS) "
                                        "and report its streams, rates, gaps and saturation")
-    p.add_argument("file", help="a canonical sensor CSV, or any CSV with --mapping")
+    p.add_argument("files", nargs="+", metavar="SENSORS",
+                   help="sensor logs: canonical CSVs, any CSVs with --mapping, ROS 2 .mcap "
+                        "bags or PX4 .ulg logs; several files are one test (say an IMU file "
+                        "and a barometer file)")
     p.add_argument("--mapping", metavar="MAP.toml",
-                   help="which of the CSV's columns are which sensor's, in which units "
+                   help="which of the CSVs' columns are which sensor's, in which units "
                         "(docs/reconstruction.md)")
     p.set_defaults(func=cmd_sensors)
 
@@ -785,8 +789,9 @@ def _add_reconstruct(sub) -> None:
     p = sub.add_parser("reconstruct", help="estimate the flown motion of a drop test from its "
                                            "sensor logs (IMU, barometer, GPS)")
     p.add_argument("files", nargs="+", metavar="SENSORS",
-                   help="sensor logs: canonical CSVs, or any CSVs with --mapping; several "
-                        "files are one test (say an IMU file and a GPS file)")
+                   help="sensor logs: canonical CSVs, any CSVs with --mapping, ROS 2 .mcap "
+                        "bags or PX4 .ulg logs; several files are one test (say an IMU file "
+                        "and a GPS file)")
     p.add_argument("--mapping", metavar="MAP.toml",
                    help="which of the CSVs' columns are which sensor's (docs/reconstruction.md)")
     p.add_argument("--sensors", metavar="GRADE",

@@ -86,6 +86,7 @@ class Estimate:
     ground_height_m: float = 0.0           # the ground the altitudes are above
     imu_mounting_euler_zyx_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
     imu_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)   # from the payload CG
+    notes: tuple[str, ...] = ()            # what the log showed that the grade did not say
 
     def __post_init__(self):
         cols = {}
@@ -160,6 +161,7 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
     start = ev.release_s
     tracks = _tracks(log, settings, grade)
     unobserved = []
+    notes: list[str] = []
     C = mounting(log.imu_mounting_euler_zyx_deg)
     lever = C.T @ np.asarray(log.imu_position_m, float)     # IMU from the antenna, IMU axes
     al = _align(t, gyro, accel, ev, tracks, grade, gravity)
@@ -194,6 +196,10 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
         P0[15, 15] = 1e-6
     if tracks.baro_h is not None:
         _baro_prior(tracks, grade, t, accel, start, gravity, x0, P0, meas)
+        grade_pa = float(np.hypot(grade.baro.noise, grade.baro.quantum / np.sqrt(12.0)))
+        if tracks.baro_noise_pa > grade_pa:
+            notes.append(f"barometer noise {tracks.baro_noise_pa:.1f} Pa, the log's own "
+                         f"scatter, used (the {settings.grade} grade says {grade_pa:.1f} Pa)")
     else:
         unobserved.append("barometric altitude (no barometer)")
     packed = _pack(meas, epochs, settings.epoch_hz)
@@ -207,6 +213,7 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
         X, Pp, Pm, Phi, dX, used, rejected, _nis = kn.forward(
             t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, lever, every, *packed,
             settings.gate_sigma)
+        _converged(log.name, epochs, X, Pp, used, rejected, gyro)
         Xs, Ps = kn.smooth(X, Pp, Pm, Phi, dX)
         # the next pass starts from the attitude and biases the whole test says it started
         # with (its position and velocity from the measurements, as the first pass's)
@@ -222,11 +229,14 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
         spread = grade.baro.bias * np.abs(1.0 / rho - 1.0 / rho0) / gravity
         cols["sigma_altitude_m"] = np.hypot(cols["sigma_altitude_m"], spread)
     kinds = ("gps_position", "gps_velocity", "baro_altitude", "level_velocity")
+    if tracks.gps_t is None and settings.ground_height_m is None and baro_end_up(cols):
+        notes.append("the log ends in the air (still descending): its last altitude is "
+                     "taken as the ground's; give the ground with --case")
     return Estimate(cols, ev, al, tuple(unobserved),
                     dict(zip(kinds, used.tolist())), dict(zip(kinds, rejected.tolist())),
                     settings, source=log.source, ground_height_m=tracks.ground_m,
                     imu_mounting_euler_zyx_deg=tuple(log.imu_mounting_euler_zyx_deg),
-                    imu_position_m=tuple(log.imu_position_m))
+                    imu_position_m=tuple(log.imu_position_m), notes=tuple(notes))
 
 
 def _search_heading(al, t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, lever,
@@ -268,12 +278,38 @@ def _search_heading(al, t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, le
         f"best {turn:.0f} deg from the aligned one")
 
 
+#: a reconstruction that gates out more than this share of an aiding sensor's samples has
+#: left them: it is refused, not written
+MAX_REJECTED = 0.5
+
+
+def _converged(name, epochs, X, P, used, rejected, gyro):
+    """Refuse a filter pass that diverged: a state or covariance no longer finite, or the
+    GPS or barometer gated out at more than :data:`MAX_REJECTED` of its samples."""
+    spin = float(np.degrees(np.median(np.linalg.norm(gyro, axis=1))))
+    hint = (f"; the log turns at a median {spin:.0f} deg/s" if spin > 90 else "") + \
+        "; the sensors' grade (--sensors FILE with their real noise) or GPS may let it follow"
+    finite = np.isfinite(X).all(axis=1) & np.isfinite(P).all(axis=(1, 2))
+    if not finite.all():
+        t_bad = float(epochs[np.argmin(finite)])
+        raise DataFileError(f"{name}: the reconstruction diverged at t = {t_bad:.2f} s (its "
+                            f"state is no longer finite){hint}")
+    for k, kind in ((kn.GPS_POSITION, "GPS position"), (kn.BARO_ALTITUDE, "barometer")):
+        n = used[k] + rejected[k]
+        if n and rejected[k] > MAX_REJECTED * n:
+            raise DataFileError(
+                f"{name}: the reconstruction did not follow its {kind}: it gated out "
+                f"{100 * rejected[k] / n:.0f} % of the samples as more than 5 sigma from its "
+                f"state{hint}")
+
+
 @dataclass(frozen=True)
 class _Tracks:
     """The aiding measurements in the filter's terms: GPS as NED about the reference at the
     ground (valid at ``gps_t``, the stamps less the latency), barometric altitude."""
 
     ground_m: float
+    baro_noise_pa: float = 0.0      # the barometer's white noise as the log shows it
     gps_t: np.ndarray | None = None
     gps_ned: np.ndarray | None = None
     gps_vel: np.ndarray | None = None
@@ -294,6 +330,7 @@ def _tracks(log: SensorLog, settings: Settings, grade: Grade) -> _Tracks:
     if baro is not None and len(baro["time_s"]):
         kw["baro_t"] = baro["time_s"]
         kw["baro_h"] = pressure_altitude(baro["pressure_pa"], settings.atmosphere)
+        kw["baro_noise_pa"] = scatter(baro["pressure_pa"])
     g = log.streams.get("gps")
     if g is not None and len(g["time_s"]) >= 3:
         ref = log.gps_reference_lat_lon_deg or (float(g["gps_lat_deg"][0]),
@@ -359,11 +396,22 @@ def _gps_prior(tr: _Tracks, grade, t, accel, start, gravity, lever_ned, x0, P0, 
     P0[15, 15] = 30.0**2 if tr.baro_h is not None else 1e-6
 
 
+def scatter(values: np.ndarray) -> float:
+    """A sampled signal's white noise, from the scatter of its successive differences about
+    their median (1.4826 MAD, over √2): robust to the signal's own trend and to outliers."""
+    d = np.diff(np.asarray(values, float))
+    if len(d) < 10:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
+
+
 def _baro_prior(tr: _Tracks, grade, t, accel, start, gravity, x0, P0, meas):
-    """Barometric altitudes as measurements; without GPS, the start from them (in place)."""
+    """Barometric altitudes as measurements; without GPS, the start from them (in place).
+    The barometer's noise is the grade's, or the log's own scatter where that is larger."""
     b = grade.baro
+    noise = max(np.hypot(b.noise, b.quantum / np.sqrt(12.0)), tr.baro_noise_pa)
     rho_g = 1.2 * gravity * np.exp(-np.maximum(tr.baro_h, 0.0) / 8500.0)  # dp/dh, roughly
-    var_h = np.maximum((np.hypot(b.noise, b.quantum / np.sqrt(12.0)) / rho_g) ** 2, 0.01)
+    var_h = np.maximum((noise / rho_g) ** 2, 0.01)
     for k in range(len(tr.baro_h)):
         meas.append((tr.baro_t[k], kn.BARO_ALTITUDE,
                      np.array([tr.baro_h[k] - tr.ground_m, 0.0, 0.0]),
@@ -411,6 +459,14 @@ def _noise(grade, gyro, gravity, P0, settings, with_gps):
         settings.baro_walk_m_sqrt_s**2 if with_gps else 0.0,
         (SATURATED_EXCESS * (grade.gyro.range or 35.0)) ** 2,
         (SATURATED_EXCESS * (grade.accel.range or 160.0)) ** 2])
+
+
+def baro_end_up(cols) -> bool:
+    """Whether the estimate is still descending at its end (faster than 2 m/s over the
+    last 2 s): a log cut before the landing."""
+    t = cols["time_s"]
+    tail = t >= t[-1] - 2.0
+    return bool(np.median(cols["velocity_down_m_s"][tail]) > 2.0)
 
 
 def _columns(t, X, P, gyro, C):

@@ -16,6 +16,9 @@ f = f̃ − b_a; R the attitude matrix; g the gravity vector, NED)::
     δp' = δv,  δv' = −R [f]× δθ − R δb_a + n_a,  δθ' = −[ω]× δθ − δb_g + n_g,
     δb_g' = w_g,  δb_a' = w_a,  δb_h' = w_h
 
+(the attitude error's transition over a step taken exactly, Exp(−ω dt), Solà §5.4.3, not
+to first order, which grows a spinning payload's unobserved attitude error every step)
+
 with white noises of spectral densities N_g², N_a² (the sensors' noise densities) and the
 bias walks'. A step with a saturated sample adds (σ_sat dt)² to the attitude (gyro) or the
 velocity (accelerometer) variance: its reading is only a bound, the excess unknown.
@@ -90,6 +93,19 @@ def _qmat(q):
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+@njit(cache=True)
+def _rotation(r):
+    """The rotation matrix Exp(r) of a rotation vector (Rodrigues). Exactly orthogonal: the
+    first-order transition I - [w]x dt grows an unobserved attitude error's variance by
+    (1 + |w|^2 dt^2) a step, and on a real descent spinning at 200 deg/s, logged at 100 Hz
+    without GPS, the state stopped being finite within 100 s."""
+    th = np.sqrt(np.sum(r * r))
+    K = _skew(r)
+    if th < 1e-8:
+        return np.eye(3) + K
+    return np.eye(3) + np.sin(th) / th * K + (1.0 - np.cos(th)) / (th * th) * (K @ K)
 
 
 @njit(cache=True)
@@ -190,7 +206,7 @@ def forward(t, gyro, accel, sat_gyro, sat_accel, x0, P0, noise, gravity, lever, 
                 F[ITH + i, IBG + i] = -dt
             F[IV:IV + 3, ITH:ITH + 3] = -R @ _skew(f) * dt
             F[IV:IV + 3, IBA:IBA + 3] = -R * dt
-            F[ITH:ITH + 3, ITH:ITH + 3] = np.eye(3) - _skew(w) * dt
+            F[ITH:ITH + 3, ITH:ITH + 3] = _rotation(-w * dt)
             P = F @ P @ F.T
             qg = noise[0] * dt + (noise[5] * dt * dt if sat_gyro[k] or sat_gyro[k - 1] else 0.0)
             qa = noise[1] * dt + (noise[6] * dt * dt if sat_accel[k] or sat_accel[k - 1]

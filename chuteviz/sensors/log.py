@@ -113,5 +113,5 @@ def merge(logs) -> SensorLog:
     for g in logs:
         ranges.update(g.ranges)
     return SensorLog(streams, first.imu_mounting_euler_zyx_deg, first.imu_position_m, ref, ranges,
-                     name=" + ".join(g.name for g in logs),
-                     source="; ".join(g.source for g in logs if g.source))
+                     name=" + ".join(dict.fromkeys(g.name for g in logs)),
+                     source="; ".join(dict.fromkeys(g.source for g in logs if g.source)))

@@ -40,6 +40,7 @@ column (or the mapping's key) and the line.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass
@@ -50,7 +51,7 @@ import numpy as np
 from chuteviz.csvtable import read_header, read_numeric_csv
 from chuteviz.errors import DataFileError
 from chuteviz.sensors.canonical import from_table
-from chuteviz.sensors.log import SensorLog
+from chuteviz.sensors.log import STREAMS, SensorLog
 
 STANDARD_GRAVITY_M_S2 = 9.80665   # CGPM 1901, the g of accelerometer data sheets
 #: unit -> factor to SI, per table
@@ -203,12 +204,29 @@ def read_mapped_csv(path: str | Path, mapping: str | Path | Mapping) -> SensorLo
     m = mapping if isinstance(mapping, Mapping) else load_mapping(mapping)
     name = str(path)
     header = {h.lower() for h in read_header(path)}
-    for canon, (col, _) in m.columns.items():
-        if col.lower() not in header:
-            raise DataFileError(f"{name}: no column '{col}' (the mapping {m.path} names it for "
-                                f"{canon}); check the mapping against the CSV's header")
-    file_cols = [col for col, _ in m.columns.values()]
     time_col = m.columns["time_s"][0]
+    if time_col.lower() not in header:
+        raise DataFileError(f"{name}: no column '{time_col}' (the mapping {m.path} names it "
+                            "for time_s); check the mapping against the CSV's header")
+    # a logger that writes one file per sensor: a sensor none of whose columns is in this
+    # file is another file's; one with some of them missing is a mistake
+    columns = {"time_s": m.columns["time_s"]}
+    for names in STREAMS.values():
+        mine = {c: m.columns[c] for c in names if c in m.columns}
+        here = [c for c, (col, _) in mine.items() if col.lower() in header]
+        if mine and here and len(here) < len(mine):
+            canon, (col, _) = next((c, v) for c, v in mine.items() if c not in here)
+            raise DataFileError(f"{name}: no column '{col}' (the mapping {m.path} names it "
+                                f"for {canon}); check the mapping against the CSV's header")
+        if here:
+            columns.update(mine)
+    if len(columns) == 1:
+        first = next(iter(v for k, v in m.columns.items() if k != "time_s"))[0]
+        raise DataFileError(f"{name}: none of the sensor columns the mapping {m.path} names "
+                            f"is in this file (no column '{first}'); check the mapping "
+                            "against the CSV's header")
+    m = dataclasses.replace(m, columns=columns)
+    file_cols = [col for col, _ in m.columns.values()]
     tab = read_numeric_csv(path, required=tuple(dict.fromkeys(file_cols)),
                            allow_nan=tuple(c for c in file_cols if c != time_col),
                            increasing=time_col, allow_reversed=False, strictly=False,
