@@ -87,6 +87,7 @@ def test_error_free_sensors_give_the_flown_motion(swing, tmp_path):
     assert est.used["gps_position"] > 0 and est.unobserved == ()
 
 
+@pytest.mark.slow
 def test_mems_tilt_is_within_its_stated_uncertainty_as_often_as_it_says():
     """Six seeds of mems sensors on the same run: the attitude error about the two IMU
     axes across the riser (the tilt's two components), after the first 10 s, lies within
@@ -239,6 +240,7 @@ def windy_test(tmp_path_factory):
     return s, run, out
 
 
+@pytest.mark.slow
 def test_a_reconstruction_log_is_read_as_a_run(windy_test, tmp_path):
     """``-o recon.mcap --case``: a chuteviz.v2 log that read_mcap, info, export, resonance
     and view take as a run (without --case, a .mcap is refused, exit 2, nothing written).
@@ -331,6 +333,7 @@ def test_a_near_vertical_release_finds_its_heading():
         assert np.sqrt(np.mean(np.sum(pos[late] ** 2, axis=1))) < 2.0, seed
 
 
+@pytest.mark.slow
 def test_compare_reports_the_test_against_the_run_within_its_uncertainty(windy_test, tmp_path):
     """``chuteviz compare recon.mcap run.mcap``: per band, the test's tilt RMS within twice
     its stated 1-sigma of the run's (the truth), and where both swings were fitted, the

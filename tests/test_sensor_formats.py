@@ -98,6 +98,7 @@ def write_ros2(log, path):
         w.finish()
 
 
+@pytest.mark.slow
 def test_a_ros2_bag_reads_back_and_reconstructs(run_and_log, tmp_path):
     traj, log = run_and_log
     bag = tmp_path / "drop.mcap"
