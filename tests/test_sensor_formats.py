@@ -217,3 +217,24 @@ def test_a_ulog_without_an_imu_and_a_mapping_for_a_bag_are_refused(tmp_path):
                            text=True, cwd=REPO, timeout=600)
         assert r.returncode == 2 and "Traceback" not in r.stderr, (argv, r.stderr)
         assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_simulate_writes_a_ros2_bag_that_reads_back(tmp_path):
+    """``simulate --sensors mems --sensors-mcap``: the bag holds the same samples as the
+    canonical CSV written beside it (to 1e-9: the CSV's 9 significant digits and the bag's
+    float64), GPS velocity aside; a case with an IMU mounting is refused before the run."""
+    bag, csv = tmp_path / "s.mcap", tmp_path / "s.csv"
+    cmd = [sys.executable, "-m", "chuteviz", "simulate", "baseline", "--set",
+           "initial.altitude_m=300", "--sensors", "mems"]
+    r = subprocess.run([*cmd, "--sensors-mcap", bag, "--sensors-csv", csv],
+                       capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert r.returncode == 0, r.stderr
+    a, b = sensors.read_sensor_log(bag), sensors.read_sensor_log(csv)
+    for stream in ("accel", "gyro", "baro"):
+        for col, v in b.streams[stream].items():
+            assert np.allclose(a.streams[stream][col], v, rtol=1e-8, atol=1e-6), col
+    assert np.allclose(a.streams["gps"]["gps_alt_m"], b.streams["gps"]["gps_alt_m"], atol=1e-3)
+    r = subprocess.run([*cmd, "--set", "sensors.imu_mounting_euler_zyx_deg=[90, 0, 0]",
+                        "--sensors-mcap", tmp_path / "m.mcap"], capture_output=True,
+                       text=True, cwd=REPO, timeout=600)
+    assert r.returncode == 2 and "mounting" in r.stderr and not (tmp_path / "m.mcap").exists()

@@ -105,9 +105,13 @@ def cmd_simulate(args) -> int:
     if grade is not None:   # claimed before the run: a refusal costs no integration
         from chuteviz.overwrite import claim
 
-        claim([args.sensors_csv], overwrite=args.force)
-        _warn_name("--sensors-csv", args.sensors_csv, ".csv", "sensor log is CSV",
-                   "spreadsheets open tables")
+        claim([f for f in (args.sensors_csv, args.sensors_mcap) if f], overwrite=args.force)
+        if args.sensors_csv:
+            _warn_name("--sensors-csv", args.sensors_csv, ".csv", "sensor log is CSV",
+                       "spreadsheets open tables")
+        if args.sensors_mcap:
+            _warn_name("--sensors-mcap", args.sensors_mcap, ".mcap", "sensor log is a ROS 2 "
+                       "MCAP bag", "Foxglove and 'chuteviz sensors' read bags")
     _warn_step_count(case)
     compile_kernels(args.kernels)
     # on a terminal, a run that takes more than 2 s shows its progress; segments of 10 s
@@ -127,13 +131,27 @@ def cmd_simulate(args) -> int:
         n = traj.metadata.get("samples_streamed", len(traj))
         print(f"  telemetry               {args.output} ({n} samples per channel)")
     if grade is not None:
-        from chuteviz import sensors
-
-        log = sensors.synthesize(traj, grade)
-        sensors.write_csv(log, args.sensors_csv, overwrite=args.force)
-        counts = ", ".join(f"{s} {log.count(s)}" for s in log.streams)
-        print(f"  {'sensors (' + grade.name + ')':<24}{args.sensors_csv} ({counts} samples)")
+        _write_sensor_logs(traj, grade, case, args)
     return 0
+
+
+def _write_sensor_logs(traj, grade, case, args) -> None:
+    """What the run's instruments would have logged, to --sensors-csv and --sensors-mcap."""
+    from chuteviz import sensors
+
+    log = sensors.synthesize(traj, grade)
+    counts = ", ".join(f"{s} {log.count(s)}" for s in log.streams)
+    label = f"sensors ({grade.name})"
+    if args.sensors_csv:
+        sensors.write_csv(log, args.sensors_csv, overwrite=args.force)
+        print(f"  {label:<24}{args.sensors_csv} ({counts} samples)")
+    if args.sensors_mcap:
+        from chuteviz.epoch import epoch_ns
+        from chuteviz.sensors import ros2
+
+        ros2.write(log, args.sensors_mcap, epoch_ns=epoch_ns(case.epoch_utc),
+                   overwrite=args.force)
+        print(f"  {label:<24}{args.sensors_mcap} (ROS 2 bag: /imu, /fix, /pressure)")
 
 
 def _sensors_for(case, args):
@@ -141,18 +159,24 @@ def _sensors_for(case, args):
     (``--sensors-csv``): the grade is ``--sensors`` or the case's ``sensors.grade``, and the
     run's output rate is raised to the fastest instrument's, so that the truth the sensors
     sample is the run's own samples (docs/reconstruction.md)."""
-    if args.sensors and not args.sensors_csv:
-        raise ChutevizError("--sensors needs --sensors-csv FILE.csv: the file the sensor log "
-                            "is written to")
-    if not args.sensors_csv:
+    if args.sensors and not (args.sensors_csv or args.sensors_mcap):
+        raise ChutevizError("--sensors needs --sensors-csv FILE.csv or --sensors-mcap "
+                            "FILE.mcap: the file the sensor log is written to")
+    if not (args.sensors_csv or args.sensors_mcap):
         return case, None
     from chuteviz.sensors import load_grade
 
     spec = args.sensors or case.sensors.grade
     if not spec:
-        raise ChutevizError(f"--sensors-csv: case '{case.name}' has no sensors.grade; give "
+        raise ChutevizError(f"--sensors-{'csv' if args.sensors_csv else 'mcap'}: case "
+                            f"'{case.name}' has no sensors.grade; give "
                             "--sensors mems (or tactical, or a grade TOML file)")
     grade = load_grade(spec)
+    if args.sensors_mcap and (any(case.sensors.imu_mounting_euler_zyx_deg)
+                              or any(case.sensors.imu_position_m)):
+        raise ChutevizError(f"--sensors-mcap {args.sensors_mcap}: a ROS 2 bag does not carry "
+                            "the IMU's mounting and position (case sensors.imu_*); write the "
+                            "sensor log with --sensors-csv, whose header does")
     fastest = max(grade.gyro.rate_hz, grade.accel.rate_hz, grade.baro.rate_hz,
                   grade.gps.rate_hz)
     over = {"sensors.grade": spec}
@@ -641,11 +665,16 @@ def _add_simulate(sub) -> None:
                    help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
     p.add_argument("--sensors", metavar="GRADE",
                    help="instruments on the payload: mems, tactical or a grade TOML file "
-                        "(default: the case's sensors.grade); needs --sensors-csv")
+                        "(default: the case's sensors.grade); needs --sensors-csv or "
+                        "--sensors-mcap")
     p.add_argument("--sensors-csv", metavar="FILE.csv",
                    help="write what the payload's IMU, barometer and GPS would have logged, "
                         "as a canonical sensor CSV (docs/reconstruction.md); raises the "
                         "run's output rate to the fastest sensor's")
+    p.add_argument("--sensors-mcap", metavar="FILE.mcap",
+                   help="the same sensors as a ROS 2 bag in MCAP (sensor_msgs Imu, "
+                        "NavSatFix, FluidPressure), which Foxglove and 'chuteviz sensors' "
+                        "read")
     _bind_option(p)
     p.set_defaults(func=cmd_simulate, kernels=RUN)
 

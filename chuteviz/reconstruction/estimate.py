@@ -41,6 +41,9 @@ SATURATED_EXCESS = 10.0
 #: the accelerometer bias wanders by its whole prior 1-sigma in about this time [s]: what a
 #: swing says about it (the one way to tell a horizontal bias from a tilt) is kept that long
 ACCEL_BIAS_MEMORY_S = 400.0
+#: a barometer whose own scatter is more than this many times its grade's noise is taken
+#: at its scatter (a grade that does not describe the log's sensor)
+NOISIER = 1.5
 #: an aligned heading less certain than this [rad] is searched for (``_search_heading``)
 HEADING_SEARCH_RAD = np.radians(15.0)
 HEADING_CANDIDATES = 12
@@ -197,7 +200,7 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
     if tracks.baro_h is not None:
         _baro_prior(tracks, grade, t, accel, start, gravity, x0, P0, meas)
         grade_pa = float(np.hypot(grade.baro.noise, grade.baro.quantum / np.sqrt(12.0)))
-        if tracks.baro_noise_pa > grade_pa:
+        if tracks.baro_noise_pa > NOISIER * grade_pa:
             notes.append(f"barometer noise {tracks.baro_noise_pa:.1f} Pa, the log's own "
                          f"scatter, used (the {settings.grade} grade says {grade_pa:.1f} Pa)")
     else:
@@ -407,9 +410,12 @@ def scatter(values: np.ndarray) -> float:
 
 def _baro_prior(tr: _Tracks, grade, t, accel, start, gravity, x0, P0, meas):
     """Barometric altitudes as measurements; without GPS, the start from them (in place).
-    The barometer's noise is the grade's, or the log's own scatter where that is larger."""
+    The barometer's noise is the grade's, or the log's own scatter where that is more than
+    :data:`NOISIER` times larger."""
     b = grade.baro
-    noise = max(np.hypot(b.noise, b.quantum / np.sqrt(12.0)), tr.baro_noise_pa)
+    noise = np.hypot(b.noise, b.quantum / np.sqrt(12.0))
+    if tr.baro_noise_pa > NOISIER * noise:
+        noise = tr.baro_noise_pa
     rho_g = 1.2 * gravity * np.exp(-np.maximum(tr.baro_h, 0.0) / 8500.0)  # dp/dh, roughly
     var_h = np.maximum((noise / rho_g) ** 2, 0.01)
     for k in range(len(tr.baro_h)):

@@ -1,5 +1,6 @@
 """A ROS 2 bag recorded as MCAP: ``sensor_msgs/msg/Imu``, ``NavSatFix`` and
-``FluidPressure`` as a :class:`~chuteviz.sensors.log.SensorLog` (docs/reconstruction.md,
+``FluidPressure`` as a :class:`~chuteviz.sensors.log.SensorLog`, read (:func:`read`) and
+written (:func:`write`, ``chuteviz simulate --sensors-mcap``) (docs/reconstruction.md,
 "ROS 2 MCAP and PX4 ULog").
 
 Decoded with ``mcap-ros2-support`` (the ``logs`` extra). Each message's time is its header
@@ -13,6 +14,10 @@ the most messages is read, and any other is named in :data:`SensorLog.source`.
 * **NavSatFix**: latitude, longitude and altitude (WGS-84), fixes with ``status.status`` < 0
   (no fix) left out. NavSatFix has no velocity.
 * **FluidPressure**: ``fluid_pressure`` [Pa].
+
+:func:`write` writes the three on ``/imu``, ``/fix`` and ``/pressure`` with the standard
+message definitions (ROS 2 Humble), stamped from the log's time 0 at the Unix epoch plus
+the case's release time. NavSatFix has no velocity, so a log's GPS velocity is not written.
 """
 
 from __future__ import annotations
@@ -21,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from chuteviz.errors import DataFileError
+from chuteviz.errors import ChutevizError, DataFileError
+from chuteviz.overwrite import atomic, claim
 from chuteviz.sensors.log import SensorLog
 
 IMU = "sensor_msgs/msg/Imu"
@@ -112,3 +118,77 @@ def read(path: str | Path) -> SensorLog:
     source = f"ROS 2 MCAP {path.name}: {used}" + (
         f"; not read: {', '.join(others)}" if others else "")
     return SensorLog(streams, name=path.stem, source=source)
+
+
+_SEP = "=" * 80 + "\n"
+_HEADER = ("MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n" + _SEP
+           + "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n")
+#: the message definitions (sensor_msgs, std_msgs, geometry_msgs, builtin_interfaces of ROS 2
+#: Humble), each with its dependencies, as MCAP's ros2msg encoding carries them
+DEFINITIONS = {
+    IMU: ("std_msgs/Header header\ngeometry_msgs/Quaternion orientation\n"
+          "float64[9] orientation_covariance\ngeometry_msgs/Vector3 angular_velocity\n"
+          "float64[9] angular_velocity_covariance\ngeometry_msgs/Vector3 linear_acceleration\n"
+          "float64[9] linear_acceleration_covariance\n" + _SEP + _HEADER + _SEP
+          + "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n"
+          + _SEP + "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"),
+    FIX: ("std_msgs/Header header\nsensor_msgs/NavSatStatus status\nfloat64 latitude\n"
+          "float64 longitude\nfloat64 altitude\nfloat64[9] position_covariance\n"
+          "uint8 position_covariance_type\n" + _SEP + _HEADER + _SEP
+          + "MSG: sensor_msgs/NavSatStatus\nint8 status\nuint16 service\n"),
+    PRESSURE: ("std_msgs/Header header\nfloat64 fluid_pressure\nfloat64 variance\n" + _SEP
+               + _HEADER),
+}
+
+
+def write(log: SensorLog, path: str | Path, *, epoch_ns: int = 0,
+          overwrite: bool = False) -> Path:
+    """The log as a ROS 2 MCAP bag (module docstring); ``epoch_ns`` is the Unix time of the
+    log's time 0. An existing file is replaced only with ``overwrite``."""
+    path = Path(path)
+    try:
+        from mcap_ros2.writer import Writer
+    except ImportError:
+        raise ChutevizError(f"{path}: writing a ROS 2 MCAP needs mcap-ros2-support: "
+                            "pip install 'chuteviz[logs]'") from None
+    if any(log.imu_mounting_euler_zyx_deg) or any(log.imu_position_m):
+        raise ChutevizError(f"{path}: a ROS 2 bag does not carry the IMU's mounting and "
+                            "position; write this log as the canonical CSV, whose header does")
+    claim([path], overwrite=overwrite)
+    rows = []
+    s = log.streams
+    if "accel" in s and "gyro" in s:
+        a, g = log.vector("accel"), log.vector("gyro")
+        ta = s["accel"]["time_s"]
+        acc = np.column_stack([np.interp(s["gyro"]["time_s"], ta, a[:, k]) for k in range(3)])
+        for t, w, f in zip(s["gyro"]["time_s"], g, acc):
+            rows.append((t, "/imu", IMU, {
+                "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+                "orientation_covariance": [-1.0] + [0.0] * 8,      # REP 145: not given
+                "angular_velocity": dict(zip("xyz", w.tolist())),
+                "angular_velocity_covariance": [0.0] * 9,
+                "linear_acceleration": dict(zip("xyz", f.tolist())),
+                "linear_acceleration_covariance": [0.0] * 9}))
+    if "gps" in s:
+        gp = s["gps"]
+        for k, t in enumerate(gp["time_s"]):
+            rows.append((t, "/fix", FIX, {
+                "status": {"status": 0, "service": 1}, "latitude": float(gp["gps_lat_deg"][k]),
+                "longitude": float(gp["gps_lon_deg"][k]), "altitude": float(gp["gps_alt_m"][k]),
+                "position_covariance": [0.0] * 9, "position_covariance_type": 0}))
+    if "baro" in s:
+        for t, p in zip(s["baro"]["time_s"], s["baro"]["pressure_pa"]):
+            rows.append((t, "/pressure", PRESSURE, {"fluid_pressure": float(p),
+                                                    "variance": 0.0}))
+    rows.sort(key=lambda r: r[0])
+    with atomic(path) as tmp, open(tmp, "wb") as f:
+        w = Writer(f)
+        schemas = {k: w.register_msgdef(k, d) for k, d in DEFINITIONS.items()}
+        for t, topic, kind, msg in rows:
+            ns = epoch_ns + int(round(t * 1e9))
+            msg["header"] = {"stamp": {"sec": ns // 1_000_000_000,
+                                       "nanosec": ns % 1_000_000_000},
+                             "frame_id": "imu" if kind == IMU else topic[1:]}
+            w.write_message(topic, schemas[kind], msg, log_time=ns, publish_time=ns)
+        w.finish()
+    return path
