@@ -284,6 +284,13 @@ def test_a_reconstruction_log_is_read_as_a_run(windy_test, tmp_path):
         assert r.returncode == 0, (cmd, r.stderr)
         if cmd[0] == "info":
             assert "reconstructed from s.csv (sha256 " + digest in r.stdout
+    # the view draws the test's 2-sigma band about its pitch and yaw
+    from rerun.chunk import RrdReader
+
+    schema = str(RrdReader(str(tmp_path / "both.rrd")).store().schema())
+    for q in ("pitch_deg", "yaw_deg"):
+        for side in ("hi", "lo"):
+            assert f"angles/{q}_2sigma_{side}" in schema, (q, side)
 
 
 def test_the_swing_fit_recovers_an_analytic_damped_oscillation():

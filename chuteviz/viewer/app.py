@@ -32,6 +32,7 @@ from chuteviz.viewer.recording import (
     log_resonance_marks,
     log_run_samples,
     log_run_static,
+    log_uncertainty,
     log_world_path,
     phase_limits,
     plot_ranges,
@@ -78,12 +79,20 @@ def load_runs(paths: Sequence[str | Path], *,
             files.append(p)
         else:
             raise ChutevizError(f"{p}: no such file")
+    from chuteviz.telemetry import read_reconstruction
+
     trajs, empty = [], []
     for f in files:
         try:
-            trajs.append(read_mcap(f))
+            traj = read_mcap(f)
         except EmptyLogError as e:
             empty.append(e)
+            continue
+        if is_test(traj):        # its smoother 1-sigma, for the band drawn about it
+            sigma = read_reconstruction(f)
+            if sigma is not None:
+                traj = dataclasses.replace(traj, metadata={**traj.metadata, "sigma": sigma})
+        trajs.append(traj)
     if empty and not trajs:
         raise empty[0]
     if skipped is not None:
@@ -265,6 +274,8 @@ def log_scene(rec: rr.RecordingStream, sc: Scene) -> None:
     for style, traj in sc.runs:
         log_run_static(rec, style, traj.case)
         log_run_samples(rec, style, traj.columns, sc.vscale)
+        if "sigma" in traj.metadata:
+            log_uncertainty(rec, style, traj.columns, traj.metadata["sigma"])
         log_world_path(rec, style, traj, sc.vscale)
         log_resonance_marks(rec, style, traj, sc.vscale)
     trajs = {style.name: (style, traj) for style, traj in sc.runs}

@@ -307,6 +307,30 @@ def log_run_samples(rec: rr.RecordingStream, style: RunStyle, cols: Mapping[str,
         _points(rec, f"{pbase}/now", idx, xy)
 
 
+#: a test's band: these columns of ``/chute/reconstruction`` about the plotted angles
+UNCERTAINTY = (("pitch_deg", "pitch_rad", "sigma_pitch_rad", "pitch θ"),
+               ("yaw_deg", "yaw_rad", "sigma_yaw_rad", "yaw φ"))
+
+
+def log_uncertainty(rec: rr.RecordingStream, style: RunStyle, cols: Mapping[str, np.ndarray],
+                    sigma: Mapping[str, np.ndarray]) -> None:
+    """A test's ±2σ band about its pitch and yaw (the smoother's 1-sigma): two thin lines
+    each, in the quantity's colour, dimmed, under ``/runs/<test>/angles``."""
+    idx = indexes(cols)
+    for qty, column, sig, label in UNCERTAINTY:
+        if not style.plots("angles", qty) or sig not in sigma:
+            continue
+        v, s2 = np.asarray(cols[column]) * DEG, 2.0 * np.asarray(sigma[sig]) * DEG
+        color = _shade(style.series_color(qty), 0.55)
+        for side, sign in (("hi", 1.0), ("lo", -1.0)):
+            path = f"/runs/{style.name}/angles/{qty}_2sigma_{side}"
+            rec.log(path, rr.SeriesLines(colors=[color], widths=[1.0],
+                                         names=[f"{label} {'+' if sign > 0 else '−'}2σ"
+                                                + style.label_suffix]), static=True)
+            rec.send_columns(path, indexes=idx,
+                             columns=rr.Scalars.columns(scalars=v + sign * s2))
+
+
 def _points(rec, path, idx, positions, colors=None):
     """One point per sample; per-sample colours only when given (sizes and fixed colours are
     static components, see :func:`log_run_static`), which keeps the columns small."""
