@@ -612,7 +612,7 @@ def cmd_compare(args) -> int:
               f"{comp.motions[0][b].axis})")
         for k, name in enumerate(names):
             vals = comp.motions[k][b].values
-            cells = [report._text(vals[q], *report.SHOWN[q][2:]) for q in QUANTITIES]
+            cells = [report.value_text(vals[q], *report.SHOWN[q][2:]) for q in QUANTITIES]
             print(f"  {name:<{width}}  tilt RMS {cells[0]} deg, max {cells[1]} deg; "
                   f"f {cells[2]} Hz, zeta {cells[3]}; coning {cells[4]}")
     print(f"wrote {len(files)} files to {args.output} (report.md, bands.csv"

@@ -26,7 +26,8 @@ SHOWN = {
 }
 
 
-def _text(v: Value, scale: float, fmt: str) -> str:
+def value_text(v: Value, scale: float, fmt: str) -> str:
+    """A value and its 1-sigma as text: "n/a" (not known), "4.90" (exact), "4.90 ± 0.26"."""
     if not np.isfinite(v.value):
         return "n/a"
     if v.sigma == 0:
@@ -89,11 +90,11 @@ def _markdown(comp: Comparison, sources: Sequence[str], files, have_png: bool) -
                   "|---" * (2 * len(comp.names)) + "|"]
         for q in QUANTITIES:
             label, unit, scale, fmt = SHOWN[q]
-            cells = [_text(comp.motions[k][b].values[q], scale, fmt)
+            cells = [value_text(comp.motions[k][b].values[q], scale, fmt)
                      for k in range(len(comp.names))]
             for k in range(1, len(comp.names)):
                 d = comp.difference(k, b, q)
-                cells.append(f"{_text(d, scale, fmt)} {_verdict(d)}".strip())
+                cells.append(f"{value_text(d, scale, fmt)} {_verdict(d)}".strip())
             lines.append(f"| {label} [{unit}] | " + " | ".join(cells) + " |")
         lines.append("")
     lines += ["## Files", ""] + [f"- `{Path(f).name}`" for f in files.values()]

@@ -268,22 +268,8 @@ def covered_columns() -> set[str]:
 # protobuf schemas
 # ------------------------------------------------------------------------------------------
 
-@lru_cache(maxsize=None)
-def custom_schema_bytes() -> bytes:
-    """Serialized FileDescriptorSet of ``chuteviz/v2/chute.proto`` (all chuteviz messages)."""
-    from google.protobuf import descriptor_pb2
-
-    fdp = descriptor_pb2.FileDescriptorProto(name=PROTO_FILE, package=PACKAGE, syntax="proto3")
-    for ch in CHANNELS:
-        m = fdp.message_type.add(name=ch.message)
-        for name, number in ch.field_numbers.items():
-            m.field.add(name=name, number=number,
-                        type=descriptor_pb2.FieldDescriptorProto.TYPE_DOUBLE,
-                        label=descriptor_pb2.FieldDescriptorProto.LABEL_OPTIONAL)
-    return descriptor_pb2.FileDescriptorSet(file=[fdp]).SerializeToString()
-
-
-def _own_schema_bytes(chans: tuple[Channel, ...], proto_file: str) -> bytes:
+def _schema_bytes(chans: tuple[Channel, ...], proto_file: str) -> bytes:
+    """Serialized FileDescriptorSet of one .proto file holding the channels' messages."""
     from google.protobuf import descriptor_pb2
 
     fdp = descriptor_pb2.FileDescriptorProto(name=proto_file, package=PACKAGE, syntax="proto3")
@@ -297,16 +283,22 @@ def _own_schema_bytes(chans: tuple[Channel, ...], proto_file: str) -> bytes:
 
 
 @lru_cache(maxsize=None)
+def custom_schema_bytes() -> bytes:
+    """Serialized FileDescriptorSet of ``chuteviz/v2/chute.proto`` (all chuteviz messages)."""
+    return _schema_bytes(CHANNELS, PROTO_FILE)
+
+
+@lru_cache(maxsize=None)
 def modes_schema_bytes() -> bytes:
     """Serialized FileDescriptorSet of ``chuteviz/v2/modes.proto`` (``/chute/modes``)."""
-    return _own_schema_bytes((MODES,), MODES_PROTO_FILE)
+    return _schema_bytes((MODES,), MODES_PROTO_FILE)
 
 
 @lru_cache(maxsize=None)
 def reconstruction_schema_bytes() -> bytes:
     """Serialized FileDescriptorSet of ``chuteviz/v2/reconstruction.proto``
     (``/chute/reconstruction`` and ``/chute/biases``)."""
-    return _own_schema_bytes(RECONSTRUCTION_CHANNELS, RECONSTRUCTION_PROTO_FILE)
+    return _schema_bytes(RECONSTRUCTION_CHANNELS, RECONSTRUCTION_PROTO_FILE)
 
 
 @lru_cache(maxsize=None)
