@@ -246,10 +246,12 @@ def test_a_reconstruction_log_is_read_as_a_run(windy_test, tmp_path):
     and view take as a run (without --case, a .mcap is refused, exit 2, nothing written).
     Reference: the simulated run's own log. Tolerances: the tilt within 0.5 deg RMS and the
     CG within 2 m RMS after 10 s (issue 35's targets; measured 0.27 deg and 0.4 m); the
-    drift wind within 0.3 m/s RMS of the run's constant 4 m/s east, -2 m/s north after 20 s
-    (measured 0.05 m/s); the apparent mass, computed from the case at the reconstructed
-    density, within 0.5 % of the kernel's; the pitch inside its stated 2-sigma at 90 % of
-    the epochs or more; the sources' SHA-256 as hashlib gives it."""
+    wind within 0.5 m/s RMS of the run's constant 4 m/s east, -2 m/s north after 20 s
+    (measured 0.26 m/s: the drag-lag term carries some of the swing), inside its stated
+    2-sigma at 90 % of the epochs or more (measured 97 %); the apparent mass, computed from
+    the case at the reconstructed density, within 0.5 % of the kernel's; the pitch inside
+    its stated 2-sigma at 90 % of the epochs or more; the sources' SHA-256 as hashlib gives
+    it."""
     import hashlib
 
     from chuteviz.telemetry import read_mcap, read_reconstruction
@@ -268,10 +270,13 @@ def test_a_reconstruction_log_is_read_as_a_run(windy_test, tmp_path):
     assert np.sqrt(np.mean(cg[late] ** 2 + err("altitude_m")[late] ** 2)) < 2.0
     windy = t > 20.0
     assert np.sqrt(np.mean(err("wind_east_m_s")[windy] ** 2
-                           + err("wind_north_m_s")[windy] ** 2)) < 0.3
+                           + err("wind_north_m_s")[windy] ** 2)) < 0.5
     assert np.max(np.abs(err("apparent_mass_kg") / rec["apparent_mass_kg"])[late]) < 5e-3
     extra = read_reconstruction(out)
     assert np.array_equal(extra["time_s"], t)
+    for c in ("east", "north"):
+        inside = np.abs(err(f"wind_{c}_m_s")) <= 2.0 * extra[f"sigma_wind_{c}_m_s"]
+        assert inside[windy].mean() >= 0.9, c
     inside = np.abs(err("pitch_rad")) <= 2.0 * extra["sigma_pitch_rad"]
     assert inside[late].mean() >= 0.9
     assert read_reconstruction(run) is None

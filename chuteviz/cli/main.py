@@ -576,7 +576,7 @@ def cmd_reconstruct(args) -> int:
         print(f"  note                    {n}")
     if as_log:
         print(f"  descent                 {traj.termination}, {traj['time_s'][-1]:.1f} s "
-              f"from release; wind by drift (docs/reconstruction.md)")
+              f"from release; wind from the drag lag (docs/reconstruction.md)")
     print(f"  wrote                   {args.output}")
     return 0
 

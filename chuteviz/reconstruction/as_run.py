@@ -12,13 +12,14 @@ reconstruction log").
 * **Time** is from release (a run's t = 0).
 * **Attitude.** ``/tf`` carries the full estimated attitude, spin included; the Euler
   angles are the symmetry axis' (heading 0, :class:`~chuteviz.reconstruction.Estimate`).
-* **Wind** (horizontal, at the canopy): the drift assumption. A parachute system's CG
-  follows the air with a lag of a few seconds, so its horizontal velocity averaged over
-  :data:`WIND_WINDOW_S` (about a swing period) is the wind, over the samples where the CG
-  is not accelerating (:data:`DRIFT_ACCELERATION_M_S2`: not in the opening's deceleration,
-  where the nearest drifting window's wind is held); the scatter about that average is its
-  1-sigma with the velocity's. The vertical wind is taken as zero. Without GPS
-  the horizontal motion is not observed and every air-relative column is NaN.
+* **Wind** (horizontal, at the canopy), from GPS and the case's aerodynamics: the system's
+  horizontal drag pulls its CG towards the air's velocity with a lag
+  tau = 2 (m + m_app) / (rho C_D S V) (the drag law linearised about a vertical descent at V;
+  C_D S the case's drag area), so w = v + tau dv/dt. Over the :data:`WIND_SMOOTHING_S`
+  smoothed CG velocity; held from the nearest valid sample where the relative wind would
+  exceed :data:`MAX_RELATIVE` of the descent speed (the opening). The vertical wind is taken
+  as zero. Without GPS the horizontal motion is not observed and every air-relative column
+  is NaN.
 * **Air-relative columns** (airspeed, alpha_tot, q, Mach, Reynolds, the resonance
   frequencies, the shedding phase and the air path) follow from that wind and the case's
   atmosphere at the canopy, with the log's ground height as the altitude of the ground (a
@@ -50,15 +51,19 @@ from chuteviz.sensors.truth import mounting
 from chuteviz.simulation.packing import (
     apparent_mass_per_density,
     atmosphere_for,
+    drag_area_m2,
     resonance_inputs,
 )
 from chuteviz.simulation.trajectory import COLUMNS, Trajectory
 
-#: the window [s] over which the CG's horizontal velocity is averaged into the wind
+#: the CG's horizontal velocity is smoothed over this [s] before it is differentiated
+WIND_SMOOTHING_S = 2.0
+#: the window [s] of the wind's scatter (its 1-sigma)
 WIND_WINDOW_S = 10.0
-#: the drift assumption holds where the CG's horizontal acceleration, averaged over the
-#: window, is below this [m/s^2] (not in an opening's deceleration)
-DRIFT_ACCELERATION_M_S2 = 0.3
+#: the linear drag law holds where the relative wind is below this share of the descent
+MAX_RELATIVE = 0.3
+#: the share of the lag term's own RMS (over the window) that is its 1-sigma
+LAG_DOUBT = 0.5
 #: a payload within this height [m] of the ground (or twice its 1-sigma) has landed
 LANDED_M = 1.0
 _ENU_FROM_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -78,25 +83,31 @@ def _body_from_ned(pitch_rad: np.ndarray, yaw_rad: np.ndarray) -> np.ndarray:
         .transpose(0, 2, 1)
 
 
-def _wind(t, v_cg_ne, sigma_v_ne):
-    """The drift estimate of the horizontal wind and its 1-sigma (module docstring): the
-    mean over the window of the samples at which the CG's horizontal acceleration is below
-    :data:`DRIFT_ACCELERATION_M_S2`, held from the nearest such window elsewhere."""
+def _wind(t, v_cg_ne, sigma_v_ne, tau_s, descent_m_s):
+    """The horizontal wind and its 1-sigma from the CG's velocity and the case's drag
+    (module docstring): w = v + tau dv/dt, the velocity smoothed over
+    :data:`WIND_SMOOTHING_S`; where the linear drag law does not hold (a relative wind over
+    :data:`MAX_RELATIVE` of the descent speed: the opening), the nearest valid estimate is
+    held. The 1-sigma: the estimate's scatter about its :data:`WIND_WINDOW_S` mean, the
+    velocity's carried through the lag, and :data:`LAG_DOUBT` of the lag term's RMS."""
     rate = 1.0 / float(np.median(np.diff(t)))
-    size = max(1, int(round(WIND_WINDOW_S * rate)))
-    mean_accel = uniform_filter1d(np.gradient(v_cg_ne, t, axis=0), size, axis=0,
-                                  mode="nearest")
-    drifting = (np.linalg.norm(mean_accel, axis=1) < DRIFT_ACCELERATION_M_S2).astype(float)
-    share = uniform_filter1d(drifting, size, mode="nearest")
-    good = share > 0.5
+    smooth = max(1, int(round(WIND_SMOOTHING_S * rate)))
+    v = uniform_filter1d(v_cg_ne, smooth, axis=0, mode="nearest")
+    lag = tau_s[:, None] * np.gradient(v, t, axis=0)
+    w = v + lag
+    good = np.linalg.norm(lag, axis=1) < MAX_RELATIVE * np.maximum(descent_m_s, 1.0)
     if not good.any():
         nan = np.full_like(v_cg_ne, np.nan)
         return nan, nan
-    w = uniform_filter1d(v_cg_ne * drifting[:, None], size, axis=0, mode="nearest")
-    w = w / np.maximum(share, 1e-9)[:, None]
     w = np.column_stack([np.interp(t, t[good], w[good, k]) for k in range(2)])
-    scatter = np.sqrt(uniform_filter1d((v_cg_ne - w) ** 2, size, axis=0, mode="nearest"))
-    return w, np.hypot(scatter, sigma_v_ne)
+    size = max(1, int(round(WIND_WINDOW_S * rate)))
+    mean = uniform_filter1d(w, size, axis=0, mode="nearest")
+    scatter = np.sqrt(uniform_filter1d((w - mean) ** 2, size, axis=0, mode="nearest"))
+    sig_v = sigma_v_ne * np.sqrt(1.0 + (tau_s[:, None] / WIND_SMOOTHING_S) ** 2)
+    # the drag law ignores the canopy's normal force, which swings the CG without a wind:
+    # the lag term is uncertain by its own size over the window
+    sig_lag = np.sqrt(uniform_filter1d(np.sum(lag**2, axis=1), size, mode="nearest"))
+    return w, np.sqrt(scatter**2 + sig_v**2 + (LAG_DOUBT * sig_lag[:, None]) ** 2)
 
 
 def as_run(est: Estimate, case: Case) -> tuple[Trajectory, dict[str, np.ndarray]]:
@@ -144,7 +155,11 @@ def as_run(est: Estimate, case: Case) -> tuple[Trajectory, dict[str, np.ndarray]
     sig_v_ne = np.column_stack([sig["sigma_velocity_north_m_s"],
                                 sig["sigma_velocity_east_m_s"]])
     if observed:
-        wind_ne, sig_wind = _wind(t, v_cg[:, :2], sig_v_ne)
+        # the horizontal drag's lag: (m + m_app) dv/dt = (rho/2) C_D S V (w - v), linearised
+        # about a vertical descent at V
+        tau = 2.0 * (pl.mass_kg + cv.structural_mass_kg + m_app) / (
+            rho * drag_area_m2(case) * np.maximum(v_cg[:, 2], 1.0))
+        wind_ne, sig_wind = _wind(t, v_cg[:, :2], sig_v_ne, tau, v_cg[:, 2])
     else:
         wind_ne = sig_wind = np.full((len(t), 2), np.nan)
     rel = v_can - np.column_stack([wind_ne, np.zeros(len(t))])
@@ -255,6 +270,6 @@ def describe(est: Estimate, files: Sequence[str | Path], case_source: str) -> di
         "measurements_used": json.dumps(dict(est.used)),
         "measurements_rejected": json.dumps(dict(est.rejected)),
         "not_observed": "; ".join(est.unobserved) or "none",
-        "wind": f"drift: the CG's horizontal velocity averaged over {WIND_WINDOW_S:g} s; "
-                "vertical wind zero",
+        "wind": "the CG's horizontal velocity plus the drag lag tau dv/dt (tau from the "
+                "case's drag area and masses); vertical wind zero",
     }

@@ -208,7 +208,8 @@ RECONSTRUCTION = Channel(
         F("sigma_velocity_up_m_s", "sigma_velocity_up_m_s", unit="m/s",
           doc="velocity_up_m_s" + _S),
         F("sigma_wind_east_m_s", "sigma_wind_east_m_s", unit="m/s",
-          doc="wind_east_m_s, 1-sigma (the drift estimate's scatter and the velocity's)"),
+          doc="wind_east_m_s, 1-sigma (the estimate's scatter, the velocity's, the drag "
+              "lag's)"),
         F("sigma_wind_north_m_s", "sigma_wind_north_m_s", unit="m/s",
           doc="wind_north_m_s, 1-sigma"),
     ))
