@@ -212,15 +212,25 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
                              lever, every, packed, settings)
     if al.heading_sigma_rad >= alignment.UNKNOWN_HEADING:
         unobserved.append("heading (no GPS velocity with horizontal accelerations)")
-    for _ in range(settings.passes):
+    kept = None
+    for k in range(settings.passes):
         X, Pp, Pm, Phi, dX, used, rejected, _nis = kn.forward(
             t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, lever, every, *packed,
             settings.gate_sigma)
-        _converged(log.name, epochs, X, Pp, used, rejected, gyro)
-        Xs, Ps = kn.smooth(X, Pp, Pm, Phi, dX)
+        try:
+            _converged(log.name, epochs, X, Pp, used, rejected, gyro)
+        except DataFileError as e:
+            if kept is None:
+                raise
+            # a later pass that leaves its measurements: the pass before it stands
+            notes.append(f"pass {k + 1} did not converge ({str(e)[len(log.name) + 2:]}); "
+                         f"pass {k} is kept")
+            break
+        kept = (kn.smooth(X, Pp, Pm, Phi, dX), used, rejected)
         # the next pass starts from the attitude and biases the whole test says it started
         # with (its position and velocity from the measurements, as the first pass's)
-        x0[6:] = Xs[0, 6:]
+        x0[6:] = kept[0][0][0, 6:]
+    (Xs, Ps), used, rejected = kept
     cols = _columns(epochs, Xs, Ps, gyro[::every], C)
     if tracks.gps_t is None and tracks.baro_h is not None:
         # a barometer's pressure bias b moves the altitude by b / (rho g); when the ground is
