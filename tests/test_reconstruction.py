@@ -240,7 +240,7 @@ def windy_test(tmp_path_factory):
     return s, run, out
 
 
-@pytest.mark.slow
+@pytest.mark.cli
 def test_a_reconstruction_log_is_read_as_a_run(windy_test, tmp_path):
     """``-o recon.mcap --case``: a chuteviz.v2 log that read_mcap, info, export, resonance
     and view take as a run (without --case, a .mcap is refused, exit 2, nothing written).
@@ -345,7 +345,7 @@ def test_a_near_vertical_release_finds_its_heading():
         assert np.sqrt(np.mean(np.sum(pos[late] ** 2, axis=1))) < 2.0, seed
 
 
-@pytest.mark.slow
+@pytest.mark.cli
 def test_compare_reports_the_test_against_the_run_within_its_uncertainty(windy_test, tmp_path):
     """``chuteviz compare recon.mcap run.mcap``: per band, the test's tilt RMS within twice
     its stated 1-sigma of the run's (the truth), and where both swings were fitted, the

@@ -117,6 +117,7 @@ def test_a_ros2_bag_reads_back_and_reconstructs(run_and_log, tmp_path):
     assert tilt_rms_deg(traj, est) < 0.5
 
 
+@pytest.mark.cli
 def test_an_mcap_without_sensor_messages_is_refused(tmp_path):
     run = tmp_path / "run.mcap"
     r = subprocess.run([sys.executable, "-m", "chuteviz", "simulate", "pitch-10", "-o", run,
@@ -201,6 +202,7 @@ def test_a_px4_ulog_reads_back_and_reconstructs(run_and_log, tmp_path):
     assert tilt_rms_deg(traj, est) < 0.5
 
 
+@pytest.mark.cli
 def test_a_ulog_without_an_imu_and_a_mapping_for_a_bag_are_refused(tmp_path):
     ulg = tmp_path / "air.ulg"
     out = bytearray(b"ULog\x01\x12\x35" + bytes([1]) + struct.pack("<Q", 0))
@@ -219,6 +221,7 @@ def test_a_ulog_without_an_imu_and_a_mapping_for_a_bag_are_refused(tmp_path):
         assert len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
+@pytest.mark.cli
 def test_simulate_writes_a_ros2_bag_that_reads_back(tmp_path):
     """``simulate --sensors mems --sensors-mcap``: the bag holds the same samples as the
     canonical CSV written beside it (to 1e-9: the CSV's 9 significant digits and the bag's
