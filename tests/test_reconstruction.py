@@ -419,3 +419,33 @@ def test_a_spinning_payload_keeps_its_tilt_and_reports_its_spin(tmp_path):
         assert np.sqrt(np.mean(tilt[late] ** 2)) < (0.1 if gps else 1.0), gps
         assert np.median(est["sigma_tilt_rad"][late]) < np.radians(2.0), gps
         assert abs(np.degrees(np.median(est["spin_rate_rad_s"][late])) - 200.0) < 0.5
+
+
+def test_a_later_pass_that_does_not_converge_leaves_the_one_before(swing, monkeypatch):
+    """The second pass starts from the first's smoothed state at release; on a real log
+    (docs/reconstruction.md, "A real log") it diverged while the first had converged. The
+    first pass then stands, and a note says so; when the first fails, the log is refused.
+    Reference: a one-pass reconstruction of the same log (identical columns)."""
+    from chuteviz.reconstruction import estimate as E
+
+    log = sensors.synthesize(swing, "mems")
+    one = reconstruct(log, dataclasses.replace(SETTINGS, passes=1))
+    real = E._converged
+    calls = []
+
+    def second_fails(name, *a):
+        calls.append(name)
+        if len(calls) == 2:
+            raise DataFileError(f"{name}: the reconstruction diverged (made up here)")
+        return real(name, *a)
+
+    monkeypatch.setattr(E, "_converged", second_fails)
+    kept = reconstruct(log, SETTINGS)
+    assert any("pass 2 did not converge" in n and "pass 1 is kept" in n for n in kept.notes)
+    for col in ("tilt_rad", "north_m", "sigma_tilt_rad"):
+        assert np.array_equal(kept[col], one[col]), col
+    calls.clear()
+    monkeypatch.setattr(E, "_converged", lambda name, *a: (_ for _ in ()).throw(
+        DataFileError(f"{name}: the reconstruction diverged (made up here)")))
+    with pytest.raises(DataFileError, match="diverged"):
+        reconstruct(log, SETTINGS)
