@@ -73,9 +73,7 @@ def ahrs_tilt(log: sensors.SensorLog) -> tuple[np.ndarray, np.ndarray] | None:
         return None
     t = log.streams["gyro"]["time_s"]
     gyro = np.degrees(log.vector("gyro"))
-    a = log.vector("accel")
-    ta = log.streams["accel"]["time_s"]
-    accel = np.column_stack([np.interp(t, ta, a[:, k]) for k in range(3)]) / 9.80665
+    accel = log.at("accel", t) / 9.80665
     rate = 1.0 / float(np.median(np.diff(t)))
     ahrs = imufusion.Ahrs()
     st = imufusion.AhrsSettings()

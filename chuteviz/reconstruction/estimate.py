@@ -115,8 +115,7 @@ def _imu(log: SensorLog):
     keep = (t >= ta[0]) & (t <= ta[-1])
     t = t[keep]
     gyro = log.vector("gyro")[keep]
-    a = log.vector("accel")
-    accel = np.column_stack([np.interp(t, ta, a[:, k]) for k in range(3)])
+    accel = log.at("accel", t)
     sat_g = saturated(log, "gyro")[keep]
     sat_a_own = saturated(log, "accel").astype(float)
     sat_a = np.interp(t, ta, sat_a_own) > 0
@@ -175,13 +174,8 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
     epochs = t[::every]
     R0 = al.imu_to_ned
     x0 = np.zeros(17)
-    q = Rotation.from_matrix(R0).as_quat()          # x, y, z, w
-    x0[6:10] = [q[3], q[0], q[1], q[2]]
     P0 = np.zeros((16, 16))
-    # the attitude's 1-sigma as a global rotation (tilt about the horizontal axes, heading
-    # about down), carried into IMU axes: delta-theta_local = R0^T delta-theta_global
-    Sg = np.diag([al.tilt_sigma_rad**2, al.tilt_sigma_rad**2, al.heading_sigma_rad**2])
-    P0[6:9, 6:9] = R0.T @ Sg @ R0
+    _start_attitude(x0, P0, R0, al.tilt_sigma_rad, al.heading_sigma_rad)
     P0[9:12, 9:12] = np.eye(3) * max(grade.gyro.bias, 1e-4) ** 2
     P0[12:15, 12:15] = np.eye(3) * max(grade.accel.bias, 1e-3) ** 2
     meas = []      # (valid time, kind, value(3), variance(3))
@@ -199,7 +193,7 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
         P0[15, 15] = 1e-6
     if tracks.baro_h is not None:
         _baro_prior(tracks, grade, t, accel, start, gravity, x0, P0, meas)
-        grade_pa = float(np.hypot(grade.baro.noise, grade.baro.quantum / np.sqrt(12.0)))
+        grade_pa = _baro_noise_pa(grade)
         if tracks.baro_noise_pa > NOISIER * grade_pa:
             notes.append(f"barometer noise {tracks.baro_noise_pa:.1f} Pa, the log's own "
                          f"scatter, used (the {settings.grade} grade says {grade_pa:.1f} Pa)")
@@ -218,7 +212,7 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
             t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, lever, every, *packed,
             settings.gate_sigma)
         try:
-            _converged(log.name, epochs, X, Pp, used, rejected, gyro)
+            _converged(log.name, epochs, X, Pp, used, rejected, gyro, settings.gate_sigma)
         except DataFileError as e:
             if kept is None:
                 raise
@@ -252,6 +246,16 @@ def reconstruct(log: SensorLog, settings: Settings = Settings()) -> Estimate:
                     imu_position_m=tuple(log.imu_position_m), notes=tuple(notes))
 
 
+def _start_attitude(x0, P0, R, tilt_sigma_rad, heading_sigma_rad):
+    """The starting attitude (IMU to NED) into the state, and its 1-sigma, given as a
+    global rotation (tilt about the horizontal axes, heading about down), carried into IMU
+    axes into the covariance: delta-theta_local = R^T delta-theta_global (in place)."""
+    q = Rotation.from_matrix(R).as_quat()          # x, y, z, w
+    x0[6:10] = [q[3], q[0], q[1], q[2]]
+    Sg = np.diag([tilt_sigma_rad**2, tilt_sigma_rad**2, heading_sigma_rad**2])
+    P0[6:9, 6:9] = R.T @ Sg @ R
+
+
 def _search_heading(al, t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, lever,
                     every, packed, settings):
     """The heading at release, where the alignment could not tell it (a near-vertical
@@ -267,15 +271,11 @@ def _search_heading(al, t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, le
     sub = tuple(a[inside] for a in packed)
     spacing = 2.0 * np.pi / HEADING_CANDIDATES
     R0 = al.imu_to_ned
-    Sg = np.diag([al.tilt_sigma_rad**2, al.tilt_sigma_rad**2, (0.5 * spacing) ** 2])
     best = None
     for k in range(HEADING_CANDIDATES):
         Rk = Rotation.from_rotvec([0.0, 0.0, k * spacing]).as_matrix() @ R0
-        q = Rotation.from_matrix(Rk).as_quat()
-        xk = x0.copy()
-        xk[6:10] = [q[3], q[0], q[1], q[2]]
-        Pk = P0.copy()
-        Pk[6:9, 6:9] = Rk.T @ Sg @ Rk
+        xk, Pk = x0.copy(), P0.copy()
+        _start_attitude(xk, Pk, Rk, al.tilt_sigma_rad, 0.5 * spacing)
         *_, nis = kn.forward(t[:n], gyro[:n], accel[:n], sat_g[:n], sat_a[:n], xk, Pk, noise,
                              gravity, lever, every, *sub, settings.gate_sigma)
         score = float(nis[kn.GPS_POSITION] + nis[kn.GPS_VELOCITY])
@@ -296,7 +296,7 @@ def _search_heading(al, t, gyro, accel, sat_g, sat_a, x0, P0, noise, gravity, le
 MAX_REJECTED = 0.5
 
 
-def _converged(name, epochs, X, P, used, rejected, gyro):
+def _converged(name, epochs, X, P, used, rejected, gyro, gate):
     """Refuse a filter pass that diverged: a state or covariance no longer finite, or the
     GPS or barometer gated out at more than :data:`MAX_REJECTED` of its samples."""
     spin = float(np.degrees(np.median(np.linalg.norm(gyro, axis=1))))
@@ -312,8 +312,8 @@ def _converged(name, epochs, X, P, used, rejected, gyro):
         if n and rejected[k] > MAX_REJECTED * n:
             raise DataFileError(
                 f"{name}: the reconstruction did not follow its {kind}: it gated out "
-                f"{100 * rejected[k] / n:.0f} % of the samples as more than 5 sigma from its "
-                f"state{hint}")
+                f"{100 * rejected[k] / n:.0f} % of the samples as more than {gate:g} sigma from "
+                f"its state{hint}")
 
 
 @dataclass(frozen=True)
@@ -409,6 +409,11 @@ def _gps_prior(tr: _Tracks, grade, t, accel, start, gravity, lever_ned, x0, P0, 
     P0[15, 15] = 30.0**2 if tr.baro_h is not None else 1e-6
 
 
+def _baro_noise_pa(grade: Grade) -> float:
+    """The grade's barometer white noise with its quantisation's (q / sqrt 12) [Pa]."""
+    return float(np.hypot(grade.baro.noise, grade.baro.quantum / np.sqrt(12.0)))
+
+
 def scatter(values: np.ndarray) -> float:
     """A sampled signal's white noise, from the scatter of its successive differences about
     their median (1.4826 MAD, over √2): robust to the signal's own trend and to outliers."""
@@ -422,8 +427,7 @@ def _baro_prior(tr: _Tracks, grade, t, accel, start, gravity, x0, P0, meas):
     """Barometric altitudes as measurements; without GPS, the start from them (in place).
     The barometer's noise is the grade's, or the log's own scatter where that is more than
     :data:`NOISIER` times larger."""
-    b = grade.baro
-    noise = np.hypot(b.noise, b.quantum / np.sqrt(12.0))
+    noise = _baro_noise_pa(grade)
     if tr.baro_noise_pa > NOISIER * noise:
         noise = tr.baro_noise_pa
     rho_g = 1.2 * gravity * np.exp(-np.maximum(tr.baro_h, 0.0) / 8500.0)  # dp/dh, roughly

@@ -79,10 +79,25 @@ class SensorLog:
         s = self.streams[stream]
         return np.column_stack([s[c] for c in STREAMS[stream] if c in s])
 
+    def at(self, stream: str, time_s: np.ndarray) -> np.ndarray:
+        """A stream's values at other stamps [s] (:func:`at`), as :meth:`vector`'s (n, k)
+        array."""
+        return at(self.vector(stream), self.streams[stream]["time_s"], time_s)
+
+
     def span_s(self) -> tuple[float, float]:
         """The first and last stamp of any stream."""
         times = [s["time_s"] for s in self.streams.values() if len(s["time_s"])]
         return float(min(t[0] for t in times)), float(max(t[-1] for t in times))
+
+
+def at(values: np.ndarray, time_s: np.ndarray, when_s: np.ndarray) -> np.ndarray:
+    """``values`` (n, ...) sampled at ``time_s``, linearly interpolated at ``when_s`` (the
+    end values beyond them)."""
+    v = np.asarray(values, dtype=float)
+    flat = v.reshape(len(v), -1)
+    out = np.column_stack([np.interp(when_s, time_s, flat[:, j]) for j in range(flat.shape[1])])
+    return out.reshape((len(when_s),) + v.shape[1:])
 
 
 def merge(logs) -> SensorLog:

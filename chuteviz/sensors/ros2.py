@@ -158,9 +158,7 @@ def write(log: SensorLog, path: str | Path, *, epoch_ns: int = 0,
     rows = []
     s = log.streams
     if "accel" in s and "gyro" in s:
-        a, g = log.vector("accel"), log.vector("gyro")
-        ta = s["accel"]["time_s"]
-        acc = np.column_stack([np.interp(s["gyro"]["time_s"], ta, a[:, k]) for k in range(3)])
+        g, acc = log.vector("gyro"), log.at("accel", s["gyro"]["time_s"])
         for t, w, f in zip(s["gyro"]["time_s"], g, acc):
             rows.append((t, "/imu", IMU, {
                 "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},

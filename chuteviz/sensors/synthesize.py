@@ -17,8 +17,8 @@ from chuteviz.errors import CaseError
 from chuteviz.sensors import error_model as em
 from chuteviz.sensors.geodesy import ned_to_geodetic
 from chuteviz.sensors.grades import Grade, load_grade
-from chuteviz.sensors.log import STREAMS, SensorLog
-from chuteviz.sensors.truth import at, truth
+from chuteviz.sensors.log import STREAMS, SensorLog, at
+from chuteviz.sensors.truth import truth
 from chuteviz.simulation.trajectory import Trajectory, require_trajectory
 
 #: The instruments, in the order their generators are spawned.

@@ -127,12 +127,3 @@ def truth(traj: Trajectory) -> Truth:
     pressure = model(np.clip(h_imu, *model.altitude_range_m)).pressure_pa
     return Truth(t.copy(), specific_force, rate, np.asarray(pressure, dtype=float).copy(),
                  p_p, v_p, imu_to_ned, case.ground_elevation_m)
-
-
-def at(values: np.ndarray, time_s: np.ndarray, when_s: np.ndarray) -> np.ndarray:
-    """``values`` (n, ...) sampled at ``time_s``, linearly interpolated at ``when_s``."""
-    v = np.asarray(values, dtype=float)
-    flat = v.reshape(len(v), -1)
-    out = np.column_stack([np.interp(when_s, time_s, flat[:, j]) for j in range(flat.shape[1])])
-    return out.reshape((len(when_s),) + v.shape[1:])
-

@@ -48,11 +48,10 @@ def write_modes_mcap(path: str | Path, time_s: np.ndarray, columns: Mapping[str,
 def read_modes_mcap(path: str | Path) -> dict[str, np.ndarray]:
     """The ``/chute/modes`` fields of a ``modes.mcap`` as arrays (``t_s`` and the fields),
     read and checked like a run log (:mod:`chuteviz.telemetry.reader`)."""
-    from chuteviz.telemetry.container import McapError, scan
-    from chuteviz.telemetry.decoding import _decode_custom
+    from chuteviz.telemetry.container import McapError
+    from chuteviz.telemetry.reader import decode_topics
 
-    s = scan(path)
-    for chan in s.channels.values():
-        if chan.topic == chm.MODES.topic:
-            return _decode_custom(s, [chan])[chan.topic]
-    raise McapError(f"{s.path}: no {chm.MODES.topic} channel in this file")
+    topics = decode_topics(path, (chm.MODES,))
+    if chm.MODES.topic not in topics:
+        raise McapError(f"{path}: no {chm.MODES.topic} channel in this file")
+    return topics[chm.MODES.topic]

@@ -239,20 +239,30 @@ def read_mcap(path: str | Path) -> Trajectory:
     return Trajectory(ordered, case, info["equations"], termination, solver, info)
 
 
+def decode_topics(path: str | Path, channels) -> dict[str, dict[str, np.ndarray]]:
+    """The fields of those of ``channels`` (chuteviz :class:`Channel` s) that a log has, by
+    topic, each with its ``t_s``; read and checked like a run log. {} if it has none."""
+    from chuteviz.telemetry.decoding import _decode_custom
+
+    s = scan(path)
+    wanted = {c.topic for c in channels}
+    found = [c for c in s.channels.values() if c.topic in wanted]
+    return _decode_custom(s, found) if found else {}
+
+
 def read_reconstruction(path: str | Path) -> dict[str, np.ndarray] | None:
     """The ``/chute/reconstruction`` and ``/chute/biases`` fields of a reconstruction log as
     columns (``time_s`` and the fields' column names, SI: radians again), or None for a run
     log."""
-    from chuteviz.telemetry.decoding import _decode_custom
-
-    s = scan(path)
-    wanted = {c.topic: c for c in chm.RECONSTRUCTION_CHANNELS}
-    chans = [c for c in s.channels.values() if c.topic in wanted]
-    if not chans:
+    topics = decode_topics(path, chm.RECONSTRUCTION_CHANNELS)
+    if not topics:
         return None
     out = {}
-    for topic, data in _decode_custom(s, chans).items():
+    for ch in chm.RECONSTRUCTION_CHANNELS:
+        data = topics.get(ch.topic)
+        if data is None:
+            continue
         out.setdefault("time_s", data["t_s"])
-        for f in wanted[topic].fields:
+        for f in ch.fields:
             out[f.column] = data[f.name] / f.scale
     return out

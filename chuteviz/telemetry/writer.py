@@ -405,10 +405,17 @@ def write_mcap(trajectory: Trajectory, path: str | Path, *, overwrite: bool = Fa
     writer = McapWriter(path, overwrite=overwrite, compression=compression)
     info = dict(trajectory.metadata)
     writer.open(trajectory.case, info)
-    data = np.vstack([trajectory[c] for c in COLUMNS])
+    return _write_segments(writer, trajectory, np.vstack([trajectory[c] for c in COLUMNS]),
+                           segment_s)
+
+
+def _write_segments(writer: McapWriter, trajectory: Trajectory, data: np.ndarray,
+                    segment_s: float) -> Path:
+    """Write an opened log's rows ``data`` (the layout's row order) in chunks of
+    ``segment_s`` seconds, and close it with how the trajectory ended (or the error)."""
     try:
         for a, b in _segments(trajectory["time_s"], segment_s):
-            writer.write(SampleBlock(data[:, a:b]))
+            writer.write_block(np.ascontiguousarray(data[:, a:b]))
     except BaseException as e:
         writer.close(trajectory, str(e))
         raise
@@ -432,11 +439,4 @@ def write_reconstruction_mcap(trajectory: Trajectory, extra: Mapping[str, np.nda
     writer.add_metadata("reconstruction", about)
     data = np.vstack([trajectory[c] for c in COLUMNS]
                      + [np.asarray(extra[f.column], dtype=float) for f in fields])
-    try:
-        for a, b in _segments(trajectory["time_s"], segment_s):
-            writer.write_block(np.ascontiguousarray(data[:, a:b]))
-    except BaseException as e:
-        writer.close(trajectory, str(e))
-        raise
-    writer.close(trajectory, None)
-    return writer.path
+    return _write_segments(writer, trajectory, data, segment_s)
