@@ -532,3 +532,6 @@ def test_one_mapping_reads_a_logger_that_writes_a_file_per_sensor(tmp_path):
     for name, words in (("half.csv", "no column 'Az'"), ("other.csv", "none of the sensor")):
         with pytest.raises(DataFileError, match=words):
             sensors.read_sensor_log(tmp_path / name, tmp_path / "map.toml")
+    twice = [sensors.read_sensor_log(tmp_path / "imu.csv", tmp_path / "map.toml")] * 2
+    with pytest.raises(DataFileError, match="b.csv: both it and a.csv have accel samples"):
+        merge(twice, ["a.csv", "b.csv"])

@@ -505,7 +505,7 @@ def _sensor_logs(args):
     from chuteviz import sensors
     from chuteviz.sensors.log import merge
 
-    return merge(sensors.read_sensor_log(f, args.mapping) for f in args.files)
+    return merge((sensors.read_sensor_log(f, args.mapping) for f in args.files), args.files)
 
 
 def cmd_reconstruct(args) -> int:

@@ -100,9 +100,10 @@ def at(values: np.ndarray, time_s: np.ndarray, when_s: np.ndarray) -> np.ndarray
     return out.reshape((len(when_s),) + v.shape[1:])
 
 
-def merge(logs) -> SensorLog:
+def merge(logs, files=None) -> SensorLog:
     """One log of several files' streams (an IMU file, a GPS file, ...): each stream from the
     one file that has it; the mounting, position and reference of the first that gives them.
+    ``files`` names them in an error (default: the logs' names).
 
     Raises
     ------
@@ -114,13 +115,14 @@ def merge(logs) -> SensorLog:
     logs = list(logs)
     if len(logs) == 1:
         return logs[0]
+    files = [str(f) for f in files] if files is not None else [g.name for g in logs]
     streams, owner = {}, {}
-    for log in logs:
+    for log, file in zip(logs, files):
         for name, cols in log.streams.items():
             if name in streams:
-                raise DataFileError(f"{log.name}: both it and {owner[name]} have {name} samples: "
+                raise DataFileError(f"{file}: both it and {owner[name]} have {name} samples: "
                                     "give each sensor's samples in one file")
-            streams[name], owner[name] = dict(cols), log.name
+            streams[name], owner[name] = dict(cols), file
     first = next((g for g in logs if any(g.imu_position_m) or any(g.imu_mounting_euler_zyx_deg)),
                  logs[0])
     ref = next((g.gps_reference_lat_lon_deg for g in logs if g.gps_reference_lat_lon_deg), None)
